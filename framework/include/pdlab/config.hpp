@@ -1,0 +1,121 @@
+// The experiment file as typed structs: read and checked once (config.cpp), printed back by
+// `pdlab check`. docs/experiment-format.md documents every key with its unit and default.
+#pragma once
+#include <array>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <toml++/toml.h>
+
+#include "pdlab/params.hpp"
+
+namespace pdlab {
+
+struct Box {
+  double x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+  bool contains(double x, double y) const { return x >= x0 && x <= x1 && y >= y0 && y <= y1; }
+};
+
+struct History {
+  std::vector<std::array<double, 2>> points;  // (t, factor); empty = constant 1
+  double factor(double t) const;
+  double rate(double t) const;  // d factor / dt (right derivative)
+};
+
+struct PropsSpec {
+  double E = 0, rho = 0;
+  std::optional<double> G0, K_IC;
+};
+
+struct CrackSpec {
+  std::array<double, 2> from{}, to{};
+  int line = 0;
+};
+
+struct LoadSpec {
+  std::string kind;  // "traction" | "velocity"
+  std::string edge;  // traction
+  std::optional<std::array<double, 2>> span;
+  std::array<double, 2> traction{};  // [Pa]
+  Box box;                           // velocity
+  std::array<double, 2> velocity{};  // [m/s]
+  History history;
+  int line = 0;
+};
+
+struct ProbeSpec {
+  std::string name, kind = "arrival";
+  std::array<double, 2> point{};
+  double threshold = 0;  // [m/s]
+  int line = 0;
+};
+
+struct ExperimentConfig {
+  std::string file;  // the experiment file it came from
+  toml::table raw;   // the table after --set overrides (printed by `pdlab check`)
+
+  struct {
+    std::string name, title, source;
+    std::vector<std::string> assumptions;
+  } experiment;
+  struct {
+    std::string shape = "rectangle";
+    double length = 0, width = 0, thickness = 1;
+  } geometry;
+  struct {
+    double dx = 0;
+    double horizon = 0;  // resolved: m * dx or as given
+    std::optional<long> m;
+    bool partial_volume = true;
+  } discretization;
+  struct {
+    std::string gradient;
+    std::string axis = "y";
+    PropsSpec from, to;  // homogeneous: both equal the [material] values
+    ParamValues params;
+  } material;
+  struct {
+    std::string rhs = "bond_based", micromodulus = "conical", bond = "composite_weighted";
+    bool fracture = true;
+    ParamValues rhs_params, micromodulus_params, bond_params;
+  } model;
+  std::vector<CrackSpec> cracks;
+  std::vector<Box> no_fail;
+  std::vector<LoadSpec> loads;
+  struct {
+    std::string integrator = "velocity_verlet";
+    double end = 0;
+    std::optional<double> dt, safety;
+    bool allow_unstable = false;
+    double energy_bound = 10;  // unstable when total energy > energy_bound * max(work, floor)
+    ParamValues params;
+  } time;
+  struct {
+    std::string dir;
+    std::vector<double> snapshots;
+    std::vector<std::string> fields;
+    double history_interval = 0;
+    double speed_window = 0;
+    double tip_damage = 0.35;
+    bool plots = true;
+  } output;
+  std::vector<ProbeSpec> probes;
+};
+
+inline const std::vector<std::string>& known_fields() {
+  static const std::vector<std::string> f = {"damage", "strain_energy_density", "displacement",
+                                             "velocity"};
+  return f;
+}
+
+// Parse `path`, apply `overrides` ("dotted.key=value", value in TOML syntax or a bare string),
+// and check everything. Throws InputError.
+ExperimentConfig load_experiment(const std::string& path, const std::vector<std::string>& overrides = {});
+// The same from text already in memory (tests, fuzzing).
+ExperimentConfig load_experiment_text(const std::string& text, const std::string& name,
+                                      const std::vector<std::string>& overrides = {});
+// Apply one "a.b.c=value" override to a table. Throws InputError.
+void apply_override(toml::table& root, const std::string& assignment, const std::string& file);
+
+}  // namespace pdlab

@@ -1,0 +1,49 @@
+// The discretised plate: points (structure of arrays) and the bond family (CSR).
+// Grid rule: cell-centred. nx = round(length/dx), ny = round(width/dx) cells of exactly dx x dx,
+// one point at each cell centre, (i + 1/2) dx. Each point's volume is dx^2 * thickness, so the
+// points tile the plate. The paper's counts, (nx + 2)(ny + 2), come from a node grid with one
+// more row and column each side; ours are nx * ny (22496 instead of 23256 for 152 x 37 mm at
+// 0.5 mm). Where length/dx is not an integer, the grid covers nx*dx, which the summary reports.
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace pdlab {
+
+struct Points {
+  size_t n = 0;
+  int nx = 0, ny = 0;
+  double dx = 0, thickness = 1;
+  std::vector<double> x, y;   // reference coordinates [m]
+  std::vector<double> vol;    // dx^2 * thickness [m^3]
+  std::vector<double> rho;    // density [kg/m^3]
+  std::vector<double> E;      // Young's modulus [Pa]
+  std::vector<double> G0;     // fracture energy [J/m^2]
+  size_t index(int i, int j) const { return static_cast<size_t>(j) * nx + i; }
+};
+
+// Directed bonds i -> j in CSR order (row i holds i's family, sorted by j). Every pair appears
+// twice (i->j and j->i, linked by `twin`), and the two always carry identical constants and
+// break together.
+struct BondFamily {
+  std::vector<uint32_t> offset;  // n + 1
+  std::vector<uint32_t> nbr;     // j of each bond
+  std::vector<uint32_t> twin;    // index of j->i
+  std::vector<double> len;       // |xi| [m]
+  std::vector<double> beta;      // partial-volume factor in (0, 1]
+  std::vector<double> wv;        // beta * V_j: the weight damage counts [m^3]
+  // Filled by the right-hand side at set-up:
+  std::vector<double> cv;        // c(|xi|) * beta * V_j [N/m^3 per unit stretch]; kept after breaking
+  std::vector<double> kf;        // active force constant cv / |xi|, zero once broken [N/m^4]
+  std::vector<double> rc2;       // (|xi| (1 + s0))^2: the bond breaks when |y|^2 exceeds it [m^2]
+  std::vector<double> s0;        // critical stretch [1]
+  std::vector<uint8_t> broken;   // 1 once broken (pre-cracks included)
+  size_t size() const { return nbr.size(); }
+};
+
+struct MaterialProps {
+  double E = 0, rho = 0, G0 = 0;
+};
+
+}  // namespace pdlab

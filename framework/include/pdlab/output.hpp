@@ -1,0 +1,47 @@
+// Writers: HDF5 fields with an XDMF index ParaView opens directly, and atomic text files.
+// fields.h5 layout: /coordinates (n x 2, m); attributes nx, ny, dx on the root; one group
+// /snapshot_NNN per snapshot with attribute time (s) and one dataset per requested field
+// (damage [1], strain_energy_density [J/m^3], displacement and velocity (n x 2) [m], [m/s]).
+// The file is flushed after every snapshot and the XDMF rewritten atomically, so both are
+// valid at every instant.
+#pragma once
+#include <map>
+#include <string>
+#include <vector>
+
+#include "pdlab/model.hpp"
+
+namespace pdlab {
+
+struct FieldData {
+  std::string name;
+  int components = 1;
+  const double* data = nullptr;
+};
+
+class FieldWriter {
+public:
+  FieldWriter(const std::string& dir, const Points& points);
+  ~FieldWriter();
+  FieldWriter(const FieldWriter&) = delete;
+  FieldWriter& operator=(const FieldWriter&) = delete;
+  void write_snapshot(double t, const std::vector<FieldData>& fields);
+  void close();
+
+private:
+  void write_xdmf() const;
+  std::string dir_;
+  size_t n_;
+  long file_ = -1;
+  struct Snap {
+    double t;
+    std::string group;
+    std::vector<std::pair<std::string, int>> fields;
+  };
+  std::vector<Snap> snaps_;
+};
+
+// Write `text` to `path` through a temporary file, fsync and rename. Throws std::runtime_error.
+void write_file_atomic(const std::string& path, const std::string& text);
+
+}  // namespace pdlab

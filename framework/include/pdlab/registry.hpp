@@ -1,0 +1,68 @@
+// One registration mechanism for every plugin family, by name. Registration is explicit:
+// models/plugins.def lists every built-in plugin once, and register_builtin_plugins() calls them
+// (static self-registration from a static library is dropped by the linker; ../shared/style.md).
+#pragma once
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "pdlab/error.hpp"
+#include "pdlab/params.hpp"
+
+namespace pdlab {
+
+template <class Base>
+struct PluginInfo {
+  std::string name;
+  std::string summary;   // one line
+  std::string citation;  // the paper or source it implements
+  std::vector<ParamSpec> params;
+  std::function<std::unique_ptr<Base>(const ParamValues&)> make;
+};
+
+template <class Base>
+class Registry {
+public:
+  static Registry& instance() {
+    static Registry r;
+    return r;
+  }
+  void add(PluginInfo<Base> info) {
+    const std::string name = info.name;
+    entries_[name] = std::move(info);
+  }
+  bool contains(const std::string& name) const { return entries_.count(name) != 0; }
+  const PluginInfo<Base>* find(const std::string& name) const {
+    auto it = entries_.find(name);
+    return it == entries_.end() ? nullptr : &it->second;
+  }
+  std::vector<std::string> names() const {
+    std::vector<std::string> out;
+    for (const auto& [k, v] : entries_) out.push_back(k);
+    return out;
+  }
+  const std::map<std::string, PluginInfo<Base>>& entries() const { return entries_; }
+
+private:
+  std::map<std::string, PluginInfo<Base>> entries_;
+};
+
+// The family names, as `pdlab list` and `pdlab describe` show them.
+class MicromodulusKernel;
+class GradientLaw;
+class BondRule;
+class RightHandSide;
+class Integrator;
+
+inline constexpr const char* family_name(const MicromodulusKernel*) { return "micromodulus"; }
+inline constexpr const char* family_name(const GradientLaw*) { return "gradient"; }
+inline constexpr const char* family_name(const BondRule*) { return "bond"; }
+inline constexpr const char* family_name(const RightHandSide*) { return "rhs"; }
+inline constexpr const char* family_name(const Integrator*) { return "integrator"; }
+
+// Registers every built-in plugin (idempotent).
+void register_builtin_plugins();
+
+}  // namespace pdlab

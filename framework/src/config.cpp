@@ -1,0 +1,413 @@
+// Experiment file -> ExperimentConfig, every value checked where it is read (config.hpp).
+#include "pdlab/config.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include <fmt/core.h>
+#include <fmt/ranges.h>
+
+#include "pdlab/error.hpp"
+#include "pdlab/integrator.hpp"
+#include "pdlab/plugins.hpp"
+#include "pdlab/toml_reader.hpp"
+
+namespace pdlab {
+
+// ---------------------------------------------------------------- histories
+double History::factor(double t) const {
+  if (points.empty()) return 1.0;
+  if (t <= points.front()[0]) return points.front()[1];
+  for (size_t k = 1; k < points.size(); ++k) {
+    if (t <= points[k][0]) {
+      const auto& a = points[k - 1];
+      const auto& b = points[k];
+      const double span = b[0] - a[0];
+      if (span <= 0) return b[1];
+      return a[1] + (b[1] - a[1]) * (t - a[0]) / span;
+    }
+  }
+  return points.back()[1];
+}
+
+double History::rate(double t) const {
+  if (points.size() < 2) return 0.0;
+  for (size_t k = 1; k < points.size(); ++k) {
+    if (t >= points[k - 1][0] && t < points[k][0]) {
+      const double span = points[k][0] - points[k - 1][0];
+      return span > 0 ? (points[k][1] - points[k - 1][1]) / span : 0.0;
+    }
+  }
+  return 0.0;
+}
+
+// ---------------------------------------------------------------- overrides
+static std::vector<std::string> split_dots(const std::string& s) {
+  std::vector<std::string> out;
+  std::string cur;
+  for (char c : s) {
+    if (c == '.') out.push_back(cur), cur.clear();
+    else cur += c;
+  }
+  out.push_back(cur);
+  return out;
+}
+
+void apply_override(toml::table& root, const std::string& assignment, const std::string& file) {
+  const auto eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw InputError(file, 0, assignment, "--set expects key=value (e.g. discretization.dx=1e-3)");
+  const std::string key = assignment.substr(0, eq);
+  const std::string text = assignment.substr(eq + 1);
+  toml::table parsed;
+  try {
+    parsed = toml::parse("v = " + text);
+  } catch (const toml::parse_error&) {
+    parsed.insert_or_assign("v", text);  // a bare word: take it as a string
+  }
+  toml::node* value = parsed.get("v");
+  auto parts = split_dots(key);
+  toml::table* t = &root;
+  for (size_t p = 0; p < parts.size(); ++p) {
+    std::string name = parts[p];
+    std::optional<size_t> index;
+    if (auto br = name.find('['); br != std::string::npos && name.back() == ']') {
+      try {
+        index = std::stoul(name.substr(br + 1, name.size() - br - 2));
+      } catch (...) {
+        throw InputError(file, 0, key, "--set: bad array index");
+      }
+      name = name.substr(0, br);
+    }
+    if (name.empty()) throw InputError(file, 0, key, "--set: empty key component");
+    const bool last = p + 1 == parts.size();
+    if (index) {
+      toml::array* arr = t->get_as<toml::array>(name);
+      if (!arr || *index >= arr->size())
+        throw InputError(file, 0, key, fmt::format("--set: no element {} in '{}'", *index, name));
+      if (last) {
+        arr->replace(arr->begin() + static_cast<long>(*index), *value);
+        return;
+      }
+      t = (*arr)[*index].as_table();
+      if (!t) throw InputError(file, 0, key, fmt::format("--set: '{}[{}]' is not a table", name, *index));
+      continue;
+    }
+    if (last) {
+      t->insert_or_assign(name, *value);
+      return;
+    }
+    toml::node* next = t->get(name);
+    if (!next) {
+      t->insert_or_assign(name, toml::table{});
+      next = t->get(name);
+    }
+    if (!next->is_table()) throw InputError(file, 0, key, fmt::format("--set: '{}' is not a table", name));
+    t = next->as_table();
+  }
+}
+
+// ---------------------------------------------------------------- plugins
+template <class Base>
+static const PluginInfo<Base>& plugin(Section& s, const std::string& key, const std::string& name) {
+  const auto& reg = Registry<Base>::instance();
+  const PluginInfo<Base>* info = reg.find(name);
+  if (!info) {
+    std::string hint = suggest(name, reg.names());
+    s.fail(key, fmt::format("unknown {} plugin \"{}\"{}; known: {}", family_name(static_cast<Base*>(nullptr)),
+                            name, hint.empty() ? "" : fmt::format(" (did you mean \"{}\"?)", hint),
+                            fmt::join(reg.names(), ", ")));
+  }
+  return *info;
+}
+
+template <class Base>
+static ParamValues plugin_params(Section& parent, const std::string& key, const std::string& name) {
+  const auto& info = plugin<Base>(parent, key, name);
+  Section table = parent.sub(name);
+  return read_params(table, info.params);
+}
+
+// ---------------------------------------------------------------- sections
+static PropsSpec read_props(Section& s) {
+  PropsSpec p;
+  p.E = s.positive("E", std::nullopt, "a positive modulus in Pa");
+  p.rho = s.positive("rho", std::nullopt, "a positive density in kg/m^3");
+  p.G0 = s.opt_positive("G0", "a positive fracture energy in J/m^2");
+  p.K_IC = s.opt_positive("K_IC", "a positive fracture toughness in Pa*sqrt(m)");
+  if (p.G0 && p.K_IC) s.fail("K_IC", "conflicts with G0: give one of G0 or K_IC");
+  if (!p.G0 && !p.K_IC) s.fail("G0", "missing: give one of G0 (J/m^2) or K_IC (Pa*sqrt(m))");
+  return p;
+}
+
+static History read_history(Section& s, const std::string& key) {
+  History h;
+  if (!s.has(key)) {
+    s.allow(key);
+    return h;
+  }
+  for (const auto& p : s.pairs(key)) h.points.push_back({p[0], p[1]});
+  if (h.points.empty()) s.fail(key, "expected at least one [t, factor] pair");
+  for (size_t k = 0; k < h.points.size(); ++k) {
+    if (h.points[k][0] < 0) s.fail(key, fmt::format("expected times >= 0 s, got {}", h.points[k][0]));
+    if (k > 0 && !(h.points[k][0] > h.points[k - 1][0]))
+      s.fail(key, fmt::format("expected strictly increasing times, got {} after {}", h.points[k][0],
+                              h.points[k - 1][0]));
+  }
+  return h;
+}
+
+static Box read_box(Section& s, const std::string& key, const ExperimentConfig& c) {
+  auto p = s.pairs(key);
+  if (p.size() != 2) s.fail(key, "expected [[x0, y0], [x1, y1]] in m");
+  Box b{p[0][0], p[0][1], p[1][0], p[1][1]};
+  if (!(b.x1 >= b.x0 && b.y1 >= b.y0)) s.fail(key, "expected x0 <= x1 and y0 <= y1");
+  const double L = c.geometry.length, W = c.geometry.width, tol = 1e-9 * std::max(L, W);
+  if (b.x1 < -tol || b.y1 < -tol || b.x0 > L + tol || b.y0 > W + tol)
+    s.fail(key, fmt::format("box lies outside the plate [0, {}] x [0, {}] m", L, W));
+  return b;
+}
+
+static void check_inside(Section& s, const std::string& key, const std::array<double, 2>& p,
+                         const ExperimentConfig& c) {
+  const double L = c.geometry.length, W = c.geometry.width, tol = 1e-9 * std::max(L, W);
+  if (p[0] < -tol || p[0] > L + tol || p[1] < -tol || p[1] > W + tol)
+    s.fail(key, fmt::format("expected a point inside the plate [0, {}] x [0, {}] m, got [{}, {}]", L, W,
+                            p[0], p[1]));
+}
+
+static ExperimentConfig build(const toml::table& root, const std::string& file) {
+  register_builtin_plugins();
+  ExperimentConfig c;
+  c.file = file;
+  c.raw = root;
+  Section top(&root, "", file, 1);
+
+  {  // [experiment]
+    Section s = top.sub("experiment", true);
+    c.experiment.name = s.string("name");
+    if (c.experiment.name.empty() ||
+        c.experiment.name.find_first_of("/\\ \t") != std::string::npos)
+      s.fail("name", "expected a non-empty name without spaces or slashes (it names the output folder)");
+    c.experiment.title = s.string("title", "");
+    c.experiment.source = s.string("source", "");
+    c.experiment.assumptions = s.strings("assumptions", std::vector<std::string>{});
+    s.finish();
+  }
+  {  // [geometry]
+    Section s = top.sub("geometry", true);
+    c.geometry.shape = s.choice("shape", {"rectangle"}, "rectangle");
+    c.geometry.length = s.positive("length", std::nullopt, "a positive length in m");
+    c.geometry.width = s.positive("width", std::nullopt, "a positive length in m");
+    c.geometry.thickness = s.positive("thickness", 1.0, "a positive thickness in m");
+    s.finish();
+  }
+  {  // [discretization]
+    Section s = top.sub("discretization", true);
+    c.discretization.dx = s.positive("dx", std::nullopt, "a positive length in m");
+    const bool has_m = s.has("m"), has_h = s.has("horizon");
+    if (has_m && has_h) s.fail("horizon", "conflicts with m: give exactly one of m or horizon");
+    if (!has_m && !has_h) s.fail("m", "missing: give exactly one of m (horizon / dx) or horizon (m)");
+    if (has_m) {
+      c.discretization.m = s.integer("m");
+      s.allow("horizon");
+      if (*c.discretization.m < 1) s.fail("m", fmt::format("expected an integer >= 1, got {}", *c.discretization.m));
+      c.discretization.horizon = static_cast<double>(*c.discretization.m) * c.discretization.dx;
+    } else {
+      s.allow("m");
+      c.discretization.horizon = s.positive("horizon", std::nullopt, "a positive length in m");
+      if (c.discretization.horizon < c.discretization.dx * (1 - 1e-12))
+        s.fail("horizon", fmt::format("expected a horizon of at least one grid spacing ({} m), got {}",
+                                      c.discretization.dx, c.discretization.horizon));
+    }
+    c.discretization.partial_volume = s.boolean("partial_volume", true);
+    const double dx = c.discretization.dx;
+    if (dx > std::min(c.geometry.length, c.geometry.width) / 2)
+      s.fail("dx", fmt::format("expected at most half the plate's smaller side ({} m), got {}",
+                               std::min(c.geometry.length, c.geometry.width) / 2, dx));
+    if (c.discretization.horizon > std::min(c.geometry.length, c.geometry.width))
+      s.fail(has_m ? "m" : "horizon",
+             fmt::format("horizon {} m is larger than the plate's smaller side {} m", c.discretization.horizon,
+                         std::min(c.geometry.length, c.geometry.width)));
+    // Memory estimate before anything is allocated: ~ pi (d/dx + 1/2)^2 bonds per point.
+    const double nx = std::round(c.geometry.length / dx), ny = std::round(c.geometry.width / dx);
+    const double md = c.discretization.horizon / dx + 0.5;
+    const double bytes = nx * ny * (3.14159265358979 * md * md * 80.0 + 200.0);
+    const double limit = 16.0 * 1024 * 1024 * 1024;  // a 24 GiB machine keeps headroom for output
+    if (bytes > limit)
+      s.fail("dx", fmt::format("grid too large: {:.0f} x {:.0f} points need about {:.1f} GiB, more than the "
+                               "{:.0f} GiB allowed; use a coarser dx", nx, ny, bytes / (1024.0 * 1024 * 1024),
+                               limit / (1024.0 * 1024 * 1024)));
+    s.finish();
+  }
+  {  // [material]
+    Section s = top.sub("material", true);
+    c.material.gradient = s.string("gradient");
+    c.material.params = plugin_params<GradientLaw>(s, "gradient", c.material.gradient);
+    if (c.material.gradient == "homogeneous") {
+      c.material.from = c.material.to = read_props(s);
+      s.allow("axis");
+      s.allow("from");
+      s.allow("to");
+      if (s.has("from") || s.has("to")) s.fail(s.has("from") ? "from" : "to", "a homogeneous material takes E, rho and G0 or K_IC directly, not from/to tables");
+    } else {
+      c.material.axis = s.choice("axis", {"x", "y"}, "y");
+      Section from = s.sub("from", true);
+      c.material.from = read_props(from);
+      from.finish();
+      Section to = s.sub("to", true);
+      c.material.to = read_props(to);
+      to.finish();
+      if (c.material.from.G0.has_value() != c.material.to.G0.has_value())
+        to.fail(c.material.from.G0 ? "G0" : "K_IC", "give the same one of G0 or K_IC at both ends");
+      for (const char* k : {"E", "rho", "G0", "K_IC"}) s.allow(k);
+      for (const char* k : {"E", "rho", "G0", "K_IC"})
+        if (s.has(k)) s.fail(k, "a graded material takes its values in [material.from] and [material.to]");
+    }
+    s.finish();
+  }
+  {  // [model]
+    Section s = top.sub("model", true);
+    c.model.rhs = s.string("rhs", "bond_based");
+    c.model.rhs_params = plugin_params<RightHandSide>(s, "rhs", c.model.rhs);
+    c.model.micromodulus = s.string("micromodulus", "conical");
+    c.model.micromodulus_params = plugin_params<MicromodulusKernel>(s, "micromodulus", c.model.micromodulus);
+    c.model.bond = s.string("bond", "composite_weighted");
+    c.model.bond_params = plugin_params<BondRule>(s, "bond", c.model.bond);
+    c.model.fracture = s.boolean("fracture", true);
+    s.finish();
+  }
+  for (auto& s : top.array_of_tables("crack")) {
+    CrackSpec k;
+    k.line = s.line();
+    auto a = s.vec("from", 2), b = s.vec("to", 2);
+    k.from = {a[0], a[1]};
+    k.to = {b[0], b[1]};
+    check_inside(s, "from", k.from, c);
+    check_inside(s, "to", k.to, c);
+    if (k.from == k.to) s.fail("to", "expected a crack of non-zero length");
+    s.finish();
+    c.cracks.push_back(k);
+  }
+  for (auto& s : top.array_of_tables("no_fail")) {
+    c.no_fail.push_back(read_box(s, "box", c));
+    s.finish();
+  }
+  for (auto& s : top.array_of_tables("load")) {
+    LoadSpec l;
+    l.line = s.line();
+    l.kind = s.choice("kind", {"traction", "velocity"});
+    if (l.kind == "traction") {
+      l.edge = s.choice("edge", {"top", "bottom", "left", "right"});
+      const double edge_len = (l.edge == "top" || l.edge == "bottom") ? c.geometry.length : c.geometry.width;
+      if (s.has("span")) {
+        auto sp = s.vec("span", 2);
+        const double tol = 1e-9 * edge_len;
+        if (!(sp[1] > sp[0]) || sp[0] < -tol || sp[1] > edge_len + tol)
+          s.fail("span", fmt::format("expected [a, b] with 0 <= a < b <= {} m (along the {} edge), got [{}, {}]",
+                                     edge_len, l.edge, sp[0], sp[1]));
+        l.span = std::array<double, 2>{sp[0], sp[1]};
+      } else {
+        s.allow("span");
+      }
+      auto t = s.vec("traction", 2);
+      l.traction = {t[0], t[1]};
+      for (const char* k : {"box", "velocity"})
+        if (s.has(k)) s.fail(k, "belongs to kind = \"velocity\", not \"traction\"");
+    } else {
+      l.box = read_box(s, "box", c);
+      auto v = s.vec("velocity", 2);
+      l.velocity = {v[0], v[1]};
+      for (const char* k : {"edge", "span", "traction"})
+        if (s.has(k)) s.fail(k, "belongs to kind = \"traction\", not \"velocity\"");
+    }
+    for (const char* k : {"edge", "span", "traction", "box", "velocity"}) s.allow(k);
+    l.history = read_history(s, "history");
+    s.finish();
+    c.loads.push_back(l);
+  }
+  {  // [time]
+    Section s = top.sub("time", true);
+    c.time.integrator = s.string("integrator", "velocity_verlet");
+    c.time.params = plugin_params<Integrator>(s, "integrator", c.time.integrator);
+    c.time.end = s.positive("end", std::nullopt, "a positive end time in s");
+    c.time.dt = s.opt_positive("dt", "a positive time step in s");
+    c.time.safety = s.opt_positive("safety", "a positive fraction of the stable step");
+    if (c.time.dt && c.time.safety) s.fail("safety", "conflicts with dt: give one of dt or safety");
+    if (!c.time.dt && !c.time.safety) s.fail("dt", "missing: give one of dt (s) or safety (fraction of the stable step)");
+    if (c.time.dt && *c.time.dt > c.time.end) s.fail("dt", fmt::format("expected dt <= end ({} s), got {}", c.time.end, *c.time.dt));
+    if (c.time.end / (c.time.dt ? *c.time.dt : 1e-300) > 1e9) s.fail("dt", "more than 1e9 steps: dt is too small for this end time");
+    c.time.allow_unstable = s.boolean("allow_unstable", false);
+    c.time.energy_bound = s.positive("energy_bound", 10.0, "a positive multiple of the work done by loads");
+    s.finish();
+  }
+  {  // [output]
+    Section s = top.sub("output");
+    c.output.dir = s.string("dir", "");
+    c.output.snapshots = s.reals("snapshots", std::vector<double>{});
+    for (double t : c.output.snapshots)
+      if (t < 0 || t > c.time.end * (1 + 1e-12))
+        s.fail("snapshots", fmt::format("expected times in [0, end = {} s], got {}", c.time.end, t));
+    std::sort(c.output.snapshots.begin(), c.output.snapshots.end());
+    c.output.fields = s.strings("fields", std::vector<std::string>{"damage", "strain_energy_density"});
+    for (const auto& f : c.output.fields)
+      if (std::find(known_fields().begin(), known_fields().end(), f) == known_fields().end()) {
+        std::string hint = suggest(f, known_fields());
+        s.fail("fields", fmt::format("unknown field \"{}\"{}; known: {}", f,
+                                     hint.empty() ? "" : fmt::format(" (did you mean \"{}\"?)", hint),
+                                     fmt::join(known_fields(), ", ")));
+      }
+    c.output.history_interval = s.positive("history_interval", c.time.end / 150, "a positive interval in s");
+    if (c.output.history_interval > c.time.end)
+      s.fail("history_interval", fmt::format("expected at most end = {} s", c.time.end));
+    c.output.speed_window = s.positive("speed_window", 4 * c.output.history_interval, "a positive time window in s");
+    c.output.tip_damage = s.real("tip_damage", 0.35);
+    if (!(c.output.tip_damage > 0 && c.output.tip_damage < 1))
+      s.fail("tip_damage", fmt::format("expected a damage level in (0, 1), got {}", c.output.tip_damage));
+    c.output.plots = s.boolean("plots", true);
+    s.finish();
+  }
+  for (auto& s : top.array_of_tables("probe")) {
+    ProbeSpec p;
+    p.line = s.line();
+    p.name = s.string("name");
+    if (p.name.empty() || p.name.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_") != std::string::npos)
+      s.fail("name", "expected a name of letters, digits and '_'");
+    for (const auto& q : c.probes)
+      if (q.name == p.name) s.fail("name", fmt::format("duplicate probe name \"{}\"", p.name));
+    p.kind = s.choice("kind", {"arrival"}, "arrival");
+    auto pt = s.vec("point", 2);
+    p.point = {pt[0], pt[1]};
+    check_inside(s, "point", p.point, c);
+    p.threshold = s.positive("threshold", std::nullopt, "a positive speed in m/s");
+    s.finish();
+    c.probes.push_back(p);
+  }
+  top.finish();
+  return c;
+}
+
+ExperimentConfig load_experiment_text(const std::string& text, const std::string& name,
+                                      const std::vector<std::string>& overrides) {
+  toml::table root;
+  try {
+    root = toml::parse(text, name);
+  } catch (const toml::parse_error& e) {
+    throw InputError(name, static_cast<int>(e.source().begin.line), "",
+                     fmt::format("TOML syntax error: {}", e.description()));
+  }
+  for (const auto& o : overrides) apply_override(root, o, name);
+  return build(root, name);
+}
+
+ExperimentConfig load_experiment(const std::string& path, const std::vector<std::string>& overrides) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, 0, "", "cannot open the experiment file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return load_experiment_text(ss.str(), path, overrides);
+}
+
+}  // namespace pdlab

@@ -1,0 +1,336 @@
+// The run driver (simulation.hpp): builds the System, steps it with the chosen integrator to each
+// stop time (history samples, snapshots, end), and writes summary.json, history.csv, fields.h5/.xmf.
+#include "pdlab/simulation.hpp"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <deque>
+#include <filesystem>
+#include <fstream>
+#include <optional>
+
+#include <fmt/core.h>
+#include <omp.h>
+
+#include "pdlab/error.hpp"
+#include "pdlab/integrator.hpp"
+#include "pdlab/output.hpp"
+#include "pdlab/system.hpp"
+
+namespace fs = std::filesystem;
+
+namespace pdlab {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct Probe {
+  ProbeSpec spec;
+  size_t index = 0;
+  std::optional<double> arrival;
+};
+
+struct CrackTrack {
+  std::array<double, 2> mouth{};
+  double length0 = 0;
+  std::optional<std::array<double, 2>> tip;
+  double length = 0;
+  double max_speed = 0;
+  std::deque<std::pair<double, double>> samples;  // (t, length) within the speed window
+};
+
+// Furthest point (from each crack's `from` end) of the damaged region, damage >= level,
+// connected through the grid's 8-neighbourhood to points next to that pre-crack.
+void track_cracks(const System& S, const std::vector<double>& D, double level, std::vector<CrackTrack>& tracks,
+                  double t, double window) {
+  const Points& P = S.points;
+  const auto& cracks = S.config().cracks;
+  std::vector<int> visited(P.n, -1);
+  std::vector<size_t> stack;
+  for (size_t c = 0; c < cracks.size(); ++c) {
+    CrackTrack& tr = tracks[c];
+    stack.clear();
+    const auto& cs = cracks[c];
+    // Seeds: points next to this crack's segment.
+    for (size_t i = 0; i < P.n; ++i) {
+      if (!S.crack_seed[i] || D[i] < level || visited[i] == static_cast<int>(c)) continue;
+      const double vx = cs.to[0] - cs.from[0], vy = cs.to[1] - cs.from[1];
+      const double l2 = vx * vx + vy * vy;
+      const double tt = std::clamp(((P.x[i] - cs.from[0]) * vx + (P.y[i] - cs.from[1]) * vy) / l2, 0.0, 1.0);
+      if (std::hypot(cs.from[0] + tt * vx - P.x[i], cs.from[1] + tt * vy - P.y[i]) > P.dx) continue;
+      visited[i] = static_cast<int>(c);
+      stack.push_back(i);
+    }
+    double best = -1;
+    size_t best_i = 0;
+    while (!stack.empty()) {
+      const size_t i = stack.back();
+      stack.pop_back();
+      const double dist = std::hypot(P.x[i] - tr.mouth[0], P.y[i] - tr.mouth[1]);
+      if (dist > best) best = dist, best_i = i;
+      const int ii = static_cast<int>(i % P.nx), jj = static_cast<int>(i / P.nx);
+      for (int dj = -1; dj <= 1; ++dj)
+        for (int di = -1; di <= 1; ++di) {
+          const int a = ii + di, b = jj + dj;
+          if (a < 0 || b < 0 || a >= P.nx || b >= P.ny) continue;
+          const size_t k = P.index(a, b);
+          if (visited[k] == static_cast<int>(c) || D[k] < level) continue;
+          visited[k] = static_cast<int>(c);
+          stack.push_back(k);
+        }
+    }
+    if (best >= 0) {
+      tr.tip = std::array<double, 2>{P.x[best_i], P.y[best_i]};
+      tr.length = std::max(tr.length, best);
+    }
+    tr.samples.emplace_back(t, tr.length);
+    while (tr.samples.size() > 2 && t - tr.samples[1].first >= window) tr.samples.pop_front();
+    if (t - tr.samples.front().first >= window * (1 - 1e-9)) {
+      const double sp = (tr.length - tr.samples.front().second) / (t - tr.samples.front().first);
+      tr.max_speed = std::max(tr.max_speed, sp);
+    }
+  }
+}
+
+double current_speed(const CrackTrack& tr) {
+  if (tr.samples.size() < 2) return 0.0;
+  const auto& a = tr.samples.front();
+  const auto& b = tr.samples.back();
+  return b.first > a.first ? (b.second - a.second) / (b.first - a.first) : 0.0;
+}
+
+nlohmann::json json_or_null(const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); }
+
+}  // namespace
+
+RunResult run_experiment(const ExperimentConfig& cfg, const RunOptions& opt) {
+  RunResult result;
+  const auto t_setup0 = Clock::now();
+  System S(cfg);  // throws InputError before anything is written
+  const double stable = S.stable_dt();
+  double dt = cfg.time.dt ? *cfg.time.dt : *cfg.time.safety * stable;
+  if (cfg.time.dt && dt > stable && !cfg.time.allow_unstable)
+    throw InputError(cfg.file, 0, "time.dt",
+                     fmt::format("expected dt at most the stable estimate {:.4g} s (Silling & Askari 2005), got {:.4g}; "
+                                 "set time.allow_unstable = true to run anyway", stable, dt));
+  const auto* integ_info = Registry<Integrator>::instance().find(cfg.time.integrator);
+  std::unique_ptr<Integrator> integ = integ_info->make(cfg.time.params);
+
+  // Probes at the nearest point (ties: lowest index).
+  std::vector<Probe> probes;
+  for (const auto& ps : cfg.probes) {
+    Probe p{ps, 0, std::nullopt};
+    double best = 1e300;
+    for (size_t i = 0; i < S.n(); ++i) {
+      const double d = std::hypot(S.points.x[i] - ps.point[0], S.points.y[i] - ps.point[1]);
+      if (d < best) best = d, p.index = i;
+    }
+    probes.push_back(p);
+  }
+  std::vector<CrackTrack> tracks(cfg.cracks.size());
+  for (size_t c = 0; c < cfg.cracks.size(); ++c) {
+    tracks[c].mouth = cfg.cracks[c].from;
+    tracks[c].length0 = std::hypot(cfg.cracks[c].to[0] - cfg.cracks[c].from[0], cfg.cracks[c].to[1] - cfg.cracks[c].from[1]);
+  }
+
+  // --- output folder: created only now that the input is known to be good ---
+  fs::create_directories(opt.out_dir);
+  for (const char* stale : {"fields.h5", "fields.xmf", "history.csv", "summary.json"}) fs::remove(fs::path(opt.out_dir) / stale);
+  std::optional<FieldWriter> fields;
+  if (!cfg.output.snapshots.empty() && !cfg.output.fields.empty()) fields.emplace(opt.out_dir, S.points);
+  std::ofstream hist(fs::path(opt.out_dir) / "history.csv");
+  hist << "time,kinetic_energy,strain_energy,external_work,broken_bonds,crack_tip_x,crack_tip_y,crack_length,crack_speed";
+  for (const auto& p : probes) hist << ",probe_" << p.spec.name << "_speed";
+  hist << "\n";
+
+  const double t0 = 0.0;
+  S.apply_initial_velocity(t0, S.v());
+  integ->init(S, t0, dt);
+  const double setup_s = std::chrono::duration<double>(Clock::now() - t_setup0).count();
+
+  // --- per-step observers: probes, work of loads (trapezoid), non-finite state ---
+  double work = 0, last_power = S.load_power(t0, S.v()), last_t = t0;
+  const bool tty = isatty(STDERR_FILENO);
+  auto last_report = Clock::now();
+  const auto t_run0 = Clock::now();
+  const long n2 = static_cast<long>(4 * S.n());
+  const double end = cfg.time.end;
+  S.after_step = [&](long step, double t, const double*, const double* v) {
+    const double p = S.load_power(t, v);
+    work += 0.5 * (p + last_power) * (t - last_t);
+    last_power = p, last_t = t;
+    for (auto& pr : probes)
+      if (!pr.arrival && std::hypot(v[2 * pr.index], v[2 * pr.index + 1]) > pr.spec.threshold) pr.arrival = t;
+    int bad = 0;
+    const double* y = S.state.data();
+#pragma omp parallel for schedule(static) reduction(| : bad)
+    for (long k = 0; k < n2; ++k) bad |= !std::isfinite(y[k]);
+    if (bad)
+      throw UnstableError(fmt::format("the state became non-finite (NaN or Inf) at step {}, t = {:.6g} s; likely cause: "
+                                      "dt = {:.4g} s is above the stable step (estimate {:.4g} s), or a load too large for the grid",
+                                      step, t, dt, stable), step, t);
+    if (!opt.quiet && (step & 63) == 0) {
+      const auto now = Clock::now();
+      const double since = std::chrono::duration<double>(now - last_report).count();
+      if ((tty && since > 0.2) || since > 5.0) {
+        last_report = now;
+        const double el = std::chrono::duration<double>(now - t_run0).count();
+        const double frac = t / end;
+        const double eta = frac > 0 ? el * (1 - frac) / frac : 0;
+        if (tty) {
+          const int w = 30, fill = static_cast<int>(frac * w);
+          fmt::print(stderr, "\r[{}{}] {:5.1f}%  t = {:8.3f} us  {:7.0f} steps/s  ETA {:5.1f} s ", std::string(fill, '#'),
+                     std::string(w - fill, '.'), 100 * frac, t * 1e6, step / std::max(el, 1e-9), eta);
+        } else {
+          fmt::print(stderr, "pdlab: {:5.1f}%  t = {:.3f} us  {:.0f} steps/s  ETA {:.1f} s\n", 100 * frac, t * 1e6,
+                     step / std::max(el, 1e-9), eta);
+        }
+      }
+    }
+  };
+
+  // --- stop times: history samples, snapshots, end ---
+  std::vector<double> stops;
+  const double hi = cfg.output.history_interval;
+  for (long k = 1; k * hi < end * (1 - 1e-12); ++k) stops.push_back(k * hi);
+  for (double t : cfg.output.snapshots) stops.push_back(t);
+  stops.push_back(end);
+  std::sort(stops.begin(), stops.end());
+  std::vector<double> uniq;
+  for (double t : stops)
+    if (uniq.empty() || t - uniq.back() > 1e-9 * dt) uniq.push_back(t);
+
+  std::vector<double> D, W, buf;
+  const double e_floor_ref = S.kinetic_energy() + S.strain_energy();
+  size_t snap_next = 0;
+  std::string status = "completed", message;
+  auto sample = [&](double t, bool is_hist, bool is_snap) {
+    if (is_hist || is_snap) {
+      if (!tracks.empty() && (S.damage_dirty || D.empty())) {
+        S.damage(D);
+        S.damage_dirty = false;
+      }
+    }
+    if (is_hist) {
+      if (!tracks.empty()) track_cracks(S, D, cfg.output.tip_damage, tracks, t, cfg.output.speed_window);
+      const double K = S.kinetic_energy(), U = S.strain_energy();
+      const double bound = cfg.time.energy_bound * std::max({work, e_floor_ref, 1e-30});
+      if (K + U > bound)
+        throw UnstableError(fmt::format("total energy {:.4g} J exceeds {} x the work done by loads ({:.4g} J) at t = {:.6g} s; "
+                                        "likely cause: dt = {:.4g} s is above the stable step (estimate {:.4g} s)",
+                                        K + U, cfg.time.energy_bound, work, t, dt, stable), integ->steps(), t);
+      const CrackTrack* main = nullptr;
+      for (const auto& tr : tracks)
+        if (!main || tr.length > main->length) main = &tr;
+      hist << fmt::format("{:.9e},{:.9e},{:.9e},{:.9e},{}", t, K, U, work, S.broken_directed / 2);
+      if (main && main->tip)
+        hist << fmt::format(",{:.6e},{:.6e},{:.6e},{:.6e}", (*main->tip)[0], (*main->tip)[1], main->length, current_speed(*main));
+      else
+        hist << ",,,,";
+      for (const auto& p : probes)
+        hist << fmt::format(",{:.6e}", std::hypot(S.v()[2 * p.index], S.v()[2 * p.index + 1]));
+      hist << "\n";
+    }
+    if (is_snap && fields) {
+      std::vector<FieldData> out;
+      for (const auto& f : cfg.output.fields) {
+        if (f == "damage") {
+          if (tracks.empty()) S.damage(D);
+          out.push_back({f, 1, D.data()});
+        } else if (f == "strain_energy_density") {
+          S.strain_energy_density(W);
+          out.push_back({f, 1, W.data()});
+        } else if (f == "displacement") {
+          out.push_back({f, 2, S.u()});
+        } else if (f == "velocity") {
+          out.push_back({f, 2, S.v()});
+        }
+      }
+      fields->write_snapshot(t, out);
+    }
+  };
+
+  if (!cfg.output.snapshots.empty() && cfg.output.snapshots.front() <= 0) {
+    sample(0.0, false, true);
+    ++snap_next;
+  }
+  try {
+    for (double t : uniq) {
+      integ->advance_to(t);
+      const bool is_snap = snap_next < cfg.output.snapshots.size() &&
+                           std::abs(cfg.output.snapshots[snap_next] - t) <= 1e-9 * dt;
+      if (is_snap) ++snap_next;
+      while (snap_next < cfg.output.snapshots.size() && std::abs(cfg.output.snapshots[snap_next] - t) <= 1e-9 * dt) ++snap_next;
+      const bool is_hist = std::abs(std::remainder(t, hi)) <= 1e-9 * dt || t == end;
+      sample(t, is_hist, is_snap);
+    }
+  } catch (const UnstableError& e) {
+    status = "unstable";
+    message = e.what();
+    result.exit_code = kExitUnstable;
+  }
+  if (!tty || opt.quiet) {
+  } else {
+    fmt::print(stderr, "\n");
+  }
+  const double run_s = std::chrono::duration<double>(Clock::now() - t_run0).count();
+  if (fields) fields->close();
+  hist.close();
+
+  // --- summary.json ---
+  using nlohmann::json;
+  json s;
+  s["status"] = status;
+  if (!message.empty()) s["message"] = message;
+  s["experiment"] = cfg.experiment.name;
+  s["title"] = cfg.experiment.title;
+  s["source_file"] = cfg.file;
+  s["points"] = S.n();
+  s["grid"] = {{"nx", S.points.nx}, {"ny", S.points.ny}, {"dx", S.points.dx},
+               {"covers", {S.points.nx * S.points.dx, S.points.ny * S.points.dx}}};
+  s["horizon"] = S.horizon;
+  s["directed_bonds"] = S.bonds.size();
+  s["bonds"] = (S.bonds.size() - S.precrack_bonds) / 2;
+  s["steps"] = integ->steps();
+  s["dt"] = dt;
+  s["end_time"] = integ->time();
+  s["stable_dt"] = stable;
+  s["integrator"] = cfg.time.integrator;
+  s["integrator_stats"] = integ->stats();
+  s["threads"] = omp_get_max_threads();
+  s["setup_time_s"] = setup_s;
+  s["wall_time_s"] = run_s;
+  s["rhs_evaluations"] = S.rhs_evaluations;
+  s["bond_updates_per_s"] = run_s > 0 ? static_cast<double>(S.rhs_evaluations) * static_cast<double>(S.bonds.size()) / run_s : 0.0;
+  json pj = json::object();
+  for (const auto& p : probes)
+    pj[p.spec.name] = {{"arrival_time", json_or_null(p.arrival)}, {"point", {S.points.x[p.index], S.points.y[p.index]}},
+                       {"threshold", p.spec.threshold}};
+  s["probes"] = pj;
+  const CrackTrack* main = nullptr;
+  for (const auto& tr : tracks)
+    if (!main || tr.length > main->length) main = &tr;
+  json cj;
+  cj["initiation_time"] = json_or_null(S.initiation_time);
+  cj["tip"] = main && main->tip ? json({(*main->tip)[0], (*main->tip)[1]}) : json(nullptr);
+  cj["length"] = main && main->tip ? json(main->length) : json(nullptr);
+  cj["max_speed"] = main ? json(main->max_speed) : json(nullptr);
+  json per = json::array();
+  for (const auto& tr : tracks)
+    per.push_back({{"tip", tr.tip ? json({(*tr.tip)[0], (*tr.tip)[1]}) : json(nullptr)},
+                   {"length", tr.tip ? json(tr.length) : json(nullptr)}, {"max_speed", tr.max_speed}});
+  cj["cracks"] = per;
+  s["crack"] = cj;
+  s["broken_bonds"] = S.broken_directed / 2;
+  s["energy"] = {{"kinetic", S.kinetic_energy()}, {"strain", S.strain_energy()}, {"external_work", work}};
+  s["assumptions"] = cfg.experiment.assumptions;
+  write_file_atomic((fs::path(opt.out_dir) / "summary.json").string(), s.dump(2) + "\n");
+  result.summary = s;
+  return result;
+}
+
+}  // namespace pdlab

@@ -1,0 +1,280 @@
+// Set-up of the discretised plate (grid, bond family, pre-cracks, loads) and the per-step
+// operations integrators call (system.hpp).
+#include "pdlab/system.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <fmt/core.h>
+
+#include "pdlab/error.hpp"
+#include "pdlab/integrator.hpp"
+#include "pdlab/neighbors.hpp"
+
+namespace pdlab {
+
+template <class Base>
+static std::unique_ptr<Base> make_plugin(const std::string& name, const ParamValues& params) {
+  const auto* info = Registry<Base>::instance().find(name);
+  if (!info) throw InputError("", 0, name, "unknown plugin");
+  return info->make(params);
+}
+
+static double point_segment_distance(double px, double py, double ax, double ay, double bx, double by) {
+  const double vx = bx - ax, vy = by - ay;
+  const double l2 = vx * vx + vy * vy;
+  double t = l2 > 0 ? ((px - ax) * vx + (py - ay) * vy) / l2 : 0.0;
+  t = std::clamp(t, 0.0, 1.0);
+  const double cx = ax + t * vx - px, cy = ay + t * vy - py;
+  return std::sqrt(cx * cx + cy * cy);
+}
+
+System::System(const ExperimentConfig& cfg) : cfg_(cfg) {
+  register_builtin_plugins();
+  const auto& g = cfg.geometry;
+  const double dx = cfg.discretization.dx;
+  horizon = cfg.discretization.horizon;
+
+  // --- grid (cell-centred; model.hpp) ---
+  Points& P = points;
+  P.dx = dx;
+  P.thickness = g.thickness;
+  P.nx = std::max(1, static_cast<int>(std::lround(g.length / dx)));
+  P.ny = std::max(1, static_cast<int>(std::lround(g.width / dx)));
+  P.n = static_cast<size_t>(P.nx) * P.ny;
+  P.x.resize(P.n), P.y.resize(P.n), P.vol.assign(P.n, dx * dx * g.thickness);
+  P.rho.resize(P.n), P.E.resize(P.n), P.G0.resize(P.n);
+  for (int j = 0; j < P.ny; ++j)
+    for (int i = 0; i < P.nx; ++i) {
+      const size_t k = P.index(i, j);
+      P.x[k] = (i + 0.5) * dx;
+      P.y[k] = (j + 0.5) * dx;
+    }
+
+  // --- material ---
+  const int axis = cfg.material.axis == "x" ? 0 : 1;
+  material = std::make_unique<MaterialField>(make_plugin<GradientLaw>(cfg.material.gradient, cfg.material.params),
+                                             axis, axis == 0 ? P.nx * dx : P.ny * dx, cfg.material.from,
+                                             cfg.material.to);
+  for (size_t k = 0; k < P.n; ++k) {
+    const MaterialProps m = material->at(P.x[k], P.y[k]);
+    P.E[k] = m.E, P.rho[k] = m.rho, P.G0[k] = m.G0;
+    if (!(m.E > 0 && m.rho > 0 && m.G0 > 0 && std::isfinite(m.E + m.rho + m.G0)))
+      throw InputError(cfg.file, 0, "material.gradient",
+                       fmt::format("the gradient law gives a non-positive or non-finite property at "
+                                   "({:.4g}, {:.4g}) m: E = {}, rho = {}, G0 = {}", P.x[k], P.y[k], m.E, m.rho, m.G0));
+  }
+
+  // --- bond family ---
+  const bool pv = cfg.discretization.partial_volume;
+  Families fam = cell_list_families(P.x, P.y, search_radius(horizon, dx, pv));
+  BondFamily& B = bonds;
+  B.offset.assign(P.n + 1, 0);
+  for (size_t i = 0; i < P.n; ++i) {
+    for (uint32_t k = fam.offset[i]; k < fam.offset[i + 1]; ++k) {
+      const uint32_t j = fam.nbr[k];
+      const double r = std::hypot(P.x[j] - P.x[i], P.y[j] - P.y[i]);
+      const double beta = partial_volume_factor(r, horizon, dx, pv);
+      if (beta <= 0) continue;
+      B.nbr.push_back(j);
+      B.len.push_back(r);
+      B.beta.push_back(beta);
+      B.wv.push_back(beta * P.vol[j]);
+    }
+    B.offset[i + 1] = static_cast<uint32_t>(B.nbr.size());
+  }
+  const size_t nb = B.size();
+  B.twin.resize(nb);
+  for (size_t i = 0; i < P.n; ++i)
+    for (uint32_t k = B.offset[i]; k < B.offset[i + 1]; ++k) {
+      const uint32_t j = B.nbr[k];
+      auto first = B.nbr.begin() + B.offset[j], last = B.nbr.begin() + B.offset[j + 1];
+      auto it = std::lower_bound(first, last, static_cast<uint32_t>(i));
+      B.twin[k] = static_cast<uint32_t>(it - B.nbr.begin());
+    }
+  B.broken.assign(nb, 0);
+
+  // --- pre-cracks: every bond whose reference line crosses a segment is removed ---
+  const double L = P.nx * dx, W = P.ny * dx;
+  near_tip.assign(P.n, 0);
+  crack_seed.assign(P.n, 0);
+  for (const auto& c : cfg.cracks) {
+    for (size_t i = 0; i < P.n; ++i)
+      for (uint32_t k = B.offset[i]; k < B.offset[i + 1]; ++k) {
+        const uint32_t j = B.nbr[k];
+        if (!B.broken[k] &&
+            segments_cross(c.from[0], c.from[1], c.to[0], c.to[1], P.x[i], P.y[i], P.x[j], P.y[j])) {
+          B.broken[k] = 1;
+          ++precrack_bonds;
+        }
+      }
+    // A crack end is a tip unless it lies within half a spacing of the plate's edge (a mouth).
+    for (const auto& e : {c.from, c.to}) {
+      const double edge_dist = std::min({e[0], L - e[0], e[1], W - e[1]});
+      if (edge_dist <= 0.5 * dx) continue;
+      for (size_t i = 0; i < P.n; ++i)
+        if (std::hypot(P.x[i] - e[0], P.y[i] - e[1]) <= horizon) near_tip[i] = 1;
+    }
+    for (size_t i = 0; i < P.n; ++i)
+      if (point_segment_distance(P.x[i], P.y[i], c.from[0], c.from[1], c.to[0], c.to[1]) <= dx) crack_seed[i] = 1;
+  }
+
+  // --- plugins fill the bond constants ---
+  kernel = make_plugin<MicromodulusKernel>(cfg.model.micromodulus, cfg.model.micromodulus_params);
+  rule = make_plugin<BondRule>(cfg.model.bond, cfg.model.bond_params);
+  rhs_model = make_plugin<RightHandSide>(cfg.model.rhs, cfg.model.rhs_params);
+  rhs_model->setup({P, B, horizon, *material, *kernel, *rule});
+
+  // --- bonds that never break: fracture off, or touching a no_fail box ---
+  if (!cfg.model.fracture) {
+    std::fill(B.rc2.begin(), B.rc2.end(), std::numeric_limits<double>::infinity());
+  } else if (!cfg.no_fail.empty()) {
+    std::vector<uint8_t> guard(P.n, 0);
+    for (const auto& b : cfg.no_fail)
+      for (size_t i = 0; i < P.n; ++i)
+        if (b.contains(P.x[i], P.y[i])) guard[i] = 1;
+    for (size_t i = 0; i < P.n; ++i)
+      for (uint32_t k = B.offset[i]; k < B.offset[i + 1]; ++k)
+        if (guard[i] || guard[B.nbr[k]]) B.rc2[k] = std::numeric_limits<double>::infinity();
+  }
+
+  // --- loads ---
+  const double tol = 1e-9 * std::max(L, W);
+  for (size_t l = 0; l < cfg.loads.size(); ++l) {
+    const LoadSpec& s = cfg.loads[l];
+    const std::string key = fmt::format("load[{}]", l);
+    if (s.kind == "traction") {
+      TractionLoad t;
+      t.history = s.history;
+      const bool horiz = s.edge == "top" || s.edge == "bottom";
+      const double edge_len = horiz ? g.length : g.width;
+      const double a = s.span ? (*s.span)[0] : 0.0, b = s.span ? (*s.span)[1] : edge_len;
+      for (size_t i = 0; i < P.n; ++i) {
+        const int ii = static_cast<int>(i % P.nx), jj = static_cast<int>(i / P.nx);
+        const bool outer = (s.edge == "top" && jj == P.ny - 1) || (s.edge == "bottom" && jj == 0) ||
+                           (s.edge == "left" && ii == 0) || (s.edge == "right" && ii == P.nx - 1);
+        const double along = horiz ? P.x[i] : P.y[i];
+        if (outer && along >= a - tol && along <= b + tol) t.idx.push_back(static_cast<uint32_t>(i));
+      }
+      if (t.idx.empty())
+        throw InputError(cfg.file, s.line, key + ".span",
+                         fmt::format("the load selects no points: no cell centre of the {} edge lies in [{}, {}] m "
+                                     "(spacing {} m)", s.edge, a, b, dx));
+      // Total force = traction x segment length x thickness, shared equally by the outer layer.
+      const double per_volume = (b - a) * g.thickness / (static_cast<double>(t.idx.size()) * P.vol[t.idx[0]]);
+      t.bx = s.traction[0] * per_volume;
+      t.by = s.traction[1] * per_volume;
+      tractions.push_back(std::move(t));
+    } else {
+      VelocityLoad v;
+      v.history = s.history;
+      v.vx = s.velocity[0], v.vy = s.velocity[1];
+      for (size_t i = 0; i < P.n; ++i)
+        if (s.box.contains(P.x[i], P.y[i])) v.idx.push_back(static_cast<uint32_t>(i));
+      if (v.idx.empty())
+        throw InputError(cfg.file, s.line, key + ".box",
+                         fmt::format("the load selects no points: no cell centre lies in the box (spacing {} m)", dx));
+      velocities.push_back(std::move(v));
+    }
+  }
+
+  state.assign(4 * P.n, 0.0);
+}
+
+double System::stable_dt() const {
+  std::vector<double> ksum;
+  rhs_model->stiffness_sum(ksum);
+  double dt = std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i < points.n; ++i)
+    if (ksum[i] > 0) dt = std::min(dt, std::sqrt(2.0 * points.rho[i] / ksum[i]));
+  return dt;
+}
+
+void System::acceleration(double t, const double* u, double* a) {
+  ++rhs_evaluations;
+  rhs_model->acceleration(u, a);
+  for (const auto& L : tractions) {
+    const double f = L.history.factor(t);
+    for (uint32_t i : L.idx) {
+      const double inv = f / points.rho[i];
+      a[2 * i] += L.bx * inv;
+      a[2 * i + 1] += L.by * inv;
+    }
+  }
+  for (const auto& V : velocities) {
+    const double r = V.history.rate(t);
+    for (uint32_t i : V.idx) {
+      a[2 * i] = V.vx * r;
+      a[2 * i + 1] = V.vy * r;
+    }
+  }
+}
+
+void System::apply_initial_velocity(double t0, double* v) const {
+  for (const auto& V : velocities) {
+    const double f = V.history.factor(t0);
+    for (uint32_t i : V.idx) {
+      v[2 * i] = V.vx * f;
+      v[2 * i + 1] = V.vy * f;
+    }
+  }
+}
+
+size_t System::break_bonds(double t, const double* u) {
+  if (!cfg_.model.fracture) return 0;
+  bool tip = false;
+  const size_t nb = rhs_model->break_bonds(u, near_tip, &tip);
+  if (nb > 0) {
+    broken_directed += nb;
+    damage_dirty = true;
+    if (tip && !initiation_time) initiation_time = t;
+  }
+  return nb;
+}
+
+void System::damage(std::vector<double>& D) const {
+  D.resize(points.n);
+  const BondFamily& B = bonds;
+#pragma omp parallel for schedule(static)
+  for (size_t i = 0; i < points.n; ++i) {
+    double all = 0, intact = 0;
+    for (uint32_t k = B.offset[i]; k < B.offset[i + 1]; ++k) {
+      all += B.wv[k];
+      if (!B.broken[k]) intact += B.wv[k];
+    }
+    D[i] = all > 0 ? 1.0 - intact / all : 0.0;
+  }
+}
+
+void System::strain_energy_density(std::vector<double>& W) const {
+  W.resize(points.n);
+  rhs_model->strain_energy_density(u(), W.data());
+}
+
+double System::kinetic_energy() const {
+  const double* vv = v();
+  double e = 0;
+  for (size_t i = 0; i < points.n; ++i)
+    e += 0.5 * points.rho[i] * points.vol[i] * (vv[2 * i] * vv[2 * i] + vv[2 * i + 1] * vv[2 * i + 1]);
+  return e;
+}
+
+double System::strain_energy() const {
+  std::vector<double> W;
+  strain_energy_density(W);
+  double e = 0;
+  for (size_t i = 0; i < points.n; ++i) e += W[i] * points.vol[i];
+  return e;
+}
+
+double System::load_power(double t, const double* vv) const {
+  double p = 0;
+  for (const auto& L : tractions) {
+    const double f = L.history.factor(t);
+    for (uint32_t i : L.idx) p += f * points.vol[i] * (L.bx * vv[2 * i] + L.by * vv[2 * i + 1]);
+  }
+  return p;
+}
+
+}  // namespace pdlab

@@ -1,0 +1,82 @@
+// Velocity Verlet, fixed step (Ha & Bobaru 2010, as in the paper's Sec. 4.3):
+//   v(n+1/2) = v(n) + dt/2 a(n);  u(n+1) = u(n) + dt v(n+1/2);
+//   break bonds at u(n+1);  a(n+1) = a(t(n+1), u(n+1));  v(n+1) = v(n+1/2) + dt/2 a(n+1).
+// Bonds break on the accepted displacement before the new force is computed, so a bond stretched
+// past s0 carries no force from that step on. The last step before a stop time is shortened to
+// land on it exactly.
+#include <cmath>
+
+#include "pdlab/integrator.hpp"
+
+namespace pdlab {
+namespace {
+class VelocityVerlet final : public Integrator {
+public:
+  void init(System& sys, double t0, double dt) override {
+    sys_ = &sys;
+    t_ = base_ = t0;
+    n_ = 0;
+    dt_ = dt;
+    a_.assign(2 * sys.n(), 0.0);
+    sys.acceleration(t_, sys.u(), a_.data());
+  }
+
+  void advance_to(double t_stop) override {
+    System& S = *sys_;
+    const long m = static_cast<long>(2 * S.n());
+    double* u = S.u();
+    double* v = S.v();
+    double* a = a_.data();
+    while (t_ < t_stop) {
+      // Times are base + n dt (no accumulated rounding). A step that would pass t_stop by more
+      // than 1e-6 dt is shortened to land on it, and the grid restarts there.
+      double t1 = base_ + static_cast<double>(n_ + 1) * dt_;
+      bool on_grid = true;
+      if (t1 >= t_stop - 1e-6 * dt_) {
+        on_grid = std::abs(t1 - t_stop) <= 1e-6 * dt_;
+        t1 = t_stop;
+      }
+      const double h = t1 - t_;
+      const double half = 0.5 * h;
+#pragma omp parallel for schedule(static)
+      for (long k = 0; k < m; ++k) {
+        v[k] += half * a[k];
+        u[k] += h * v[k];
+      }
+      S.break_bonds(t1, u);
+      S.acceleration(t1, u, a);
+#pragma omp parallel for schedule(static)
+      for (long k = 0; k < m; ++k) v[k] += half * a[k];
+      t_ = t1;
+      if (on_grid) {
+        ++n_;
+      } else {
+        base_ = t1;
+        n_ = 0;
+      }
+      ++steps_;
+      if (S.after_step) S.after_step(steps_, t_, u, v);
+    }
+  }
+
+  double time() const override { return t_; }
+  long steps() const override { return steps_; }
+  nlohmann::json stats() const override {
+    return {{"steps", steps_}, {"rejected_steps", 0}, {"rhs_evaluations", sys_ ? sys_->rhs_evaluations : 0}};
+  }
+
+private:
+  System* sys_ = nullptr;
+  double t_ = 0, dt_ = 0, base_ = 0;
+  long n_ = 0;  // steps since base_
+  long steps_ = 0;
+  std::vector<double> a_;
+};
+}  // namespace
+
+void register_velocity_verlet() {
+  Registry<Integrator>::instance().add({"velocity_verlet", "velocity Verlet, fixed step (symplectic, order 2)",
+                                        "Ha & Bobaru 2010", {},
+                                        [](const ParamValues&) { return std::make_unique<VelocityVerlet>(); }});
+}
+}  // namespace pdlab

@@ -1,0 +1,205 @@
+// pdlab: the command line. run | check | list | describe.
+// Exit codes: 0 ok, 1 failure (I/O, internal), 2 bad input, 3 the run went unstable.
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+#include <fmt/core.h>
+#include <fmt/ranges.h>
+#include <omp.h>
+
+#include "pdlab/config.hpp"
+#include "pdlab/error.hpp"
+#include "pdlab/integrator.hpp"
+#include "pdlab/plugins.hpp"
+#include "pdlab/simulation.hpp"
+#include "pdlab/system.hpp"
+
+namespace fs = std::filesystem;
+using namespace pdlab;
+
+namespace {
+
+std::string source_dir() {
+  if (const char* e = std::getenv("PDLAB_SOURCE_DIR")) return e;
+  return PDLAB_SOURCE_DIR;
+}
+
+template <class Base>
+void list_family() {
+  const auto& reg = Registry<Base>::instance();
+  fmt::print("  {}:\n", family_name(static_cast<Base*>(nullptr)));
+  for (const auto& [name, info] : reg.entries()) fmt::print("    {:<22} {}\n", name, info.summary);
+}
+
+template <class Base>
+bool describe_in(const std::string& name) {
+  const auto* info = Registry<Base>::instance().find(name);
+  if (!info) return false;
+  fmt::print("{} ({} plugin)\n  {}\n", info->name, family_name(static_cast<Base*>(nullptr)), info->summary);
+  if (!info->citation.empty()) fmt::print("  source: {}\n", info->citation);
+  if (info->params.empty()) {
+    fmt::print("  parameters: none\n");
+  } else {
+    fmt::print("  parameters (in the table [<section>.{}]):\n", info->name);
+    for (const auto& p : info->params)
+      fmt::print("    {:<16} {:<8} default {:<10} unit {:<8} {}\n", p.name, kind_name(p.kind),
+                 p.default_value ? *p.default_value : "(required)", p.unit.empty() ? "-" : p.unit, p.doc);
+  }
+  return true;
+}
+
+void print_input_error(const InputError& e) { fmt::print(stderr, "pdlab: error: {}\n", e.what()); }
+
+std::string resolve_out_dir(const ExperimentConfig& cfg, const std::string& cli_out) {
+  if (!cli_out.empty()) return cli_out;
+  if (!cfg.output.dir.empty()) return cfg.output.dir;
+  return (fs::path("out") / cfg.experiment.name).string();
+}
+
+void print_plot(const std::string& out_dir, bool quiet) {
+  const fs::path script = fs::path(source_dir()) / "tools" / "plot_fields.py";
+  if (!fs::exists(script) || !fs::exists(fs::path(out_dir) / "fields.h5")) return;
+  // Debian's interpreter sees python3-matplotlib and python3-h5py (../shared/style.md).
+  const std::string py = fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
+  const std::string cmd = fmt::format("{} '{}' '{}'{}", py, script.string(), out_dir, quiet ? " --quiet" : "");
+  if (std::system(cmd.c_str()) != 0) fmt::print(stderr, "pdlab: warning: plotting failed ({}); the data files are intact\n", cmd);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  register_builtin_plugins();
+  CLI::App app{"pdlab: peridynamic simulation of dynamic fracture in functionally graded materials"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string(PDLAB_VERSION));
+
+  std::string file, out_dir;
+  std::vector<std::string> sets;
+  bool quiet = false, no_plots = false;
+  int threads = 0;
+
+  auto* run = app.add_subcommand("run", "run an experiment file");
+  run->add_option("file", file, "experiment file (TOML)")->required();
+  run->add_option("-o,--out", out_dir, "output folder (default: [output] dir, else out/<name>)");
+  run->add_option("--set", sets, "override a key: --set discretization.dx=1e-3 (repeatable)");
+  run->add_option("-t,--threads", threads, "OpenMP threads (default: all cores)");
+  run->add_flag("-q,--quiet", quiet, "no progress output");
+  run->add_flag("--no-plots", no_plots, "do not draw PNG pictures");
+
+  auto* check = app.add_subcommand("check", "validate an experiment file and print what a run would do");
+  check->add_option("file", file, "experiment file (TOML)")->required();
+  check->add_option("--set", sets, "override a key (repeatable)");
+
+  auto* list = app.add_subcommand("list", "list the experiments under experiments/ and every registered plugin");
+  std::string describe_name;
+  auto* describe = app.add_subcommand("describe", "print a plugin's parameter schema");
+  describe->add_option("plugin", describe_name, "plugin name")->required();
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : kExitInput;
+  }
+  if (threads > 0) omp_set_num_threads(threads);
+
+  try {
+    if (*run) {
+      const ExperimentConfig cfg = load_experiment(file, sets);
+      RunOptions opt;
+      opt.out_dir = resolve_out_dir(cfg, out_dir);
+      opt.quiet = quiet;
+      const RunResult r = run_experiment(cfg, opt);
+      const auto& s = r.summary;
+      if (r.exit_code == kExitUnstable) {
+        fmt::print(stderr, "pdlab: unstable: {}\n", s.value("message", std::string()));
+        return r.exit_code;
+      }
+      if (cfg.output.plots && !no_plots) print_plot(opt.out_dir, quiet);
+      auto us = [](const nlohmann::json& v) {
+        return v.is_null() ? std::string("not reached") : fmt::format("{:.2f} us", v.get<double>() * 1e6);
+      };
+      fmt::print("{}: {} points, {} bonds, {} steps of {:.4g} s (stable estimate {:.4g} s)\n", cfg.experiment.name,
+                 s["points"].get<size_t>(), s["bonds"].get<size_t>(), s["steps"].get<long>(), s["dt"].get<double>(),
+                 s["stable_dt"].get<double>());
+      for (const auto& [name, p] : s["probes"].items()) fmt::print("  probe {:<14} arrival    {}\n", name, us(p["arrival_time"]));
+      if (!cfg.cracks.empty()) {
+        fmt::print("  crack initiation        {}\n", us(s["crack"]["initiation_time"]));
+        if (!s["crack"]["length"].is_null())
+          fmt::print("  crack length at end     {:.2f} mm, max speed {:.0f} m/s\n", s["crack"]["length"].get<double>() * 1e3,
+                     s["crack"]["max_speed"].get<double>());
+      }
+      fmt::print("  wall time {:.2f} s on {} threads, {:.3g} bond updates/s\n", s["wall_time_s"].get<double>(),
+                 s["threads"].get<int>(), s["bond_updates_per_s"].get<double>());
+      fmt::print("  output: {}\n", opt.out_dir);
+      return kExitOk;
+    }
+    if (*check) {
+      const ExperimentConfig cfg = load_experiment(file, sets);
+      System S(cfg);
+      const double stable = S.stable_dt();
+      const double dt = cfg.time.dt ? *cfg.time.dt : *cfg.time.safety * stable;
+      const double steps = std::ceil(cfg.time.end / dt * (1 - 1e-12));
+      std::cout << "# resolved configuration of " << file << "\n" << cfg.raw << "\n\n";
+      fmt::print("points:          {} ({} x {}, grid covers {:.6g} x {:.6g} m)\n", S.n(), S.points.nx, S.points.ny,
+                 S.points.nx * S.points.dx, S.points.ny * S.points.dx);
+      fmt::print("bonds:           {} intact pairs ({} directed, {} removed by pre-cracks)\n",
+                 (S.bonds.size() - S.precrack_bonds) / 2, S.bonds.size(), S.precrack_bonds);
+      fmt::print("horizon:         {:.6g} m\n", S.horizon);
+      fmt::print("stable dt:       {:.6g} s (Silling & Askari 2005)\n", stable);
+      fmt::print("dt:              {:.6g} s = {:.3f} x stable{}\n", dt, dt / stable,
+                 dt > stable && !cfg.time.allow_unstable ? "  -- REFUSED: above the stable estimate" : "");
+      fmt::print("steps:           {:.0f}\n", steps);
+      // 2.5e8 directed-bond updates per second and thread: a conservative figure for this code.
+      const double est = steps * static_cast<double>(S.bonds.size()) / (2.5e8 * omp_get_max_threads());
+      fmt::print("estimated run:   {:.1f} s on {} threads\n", est, omp_get_max_threads());
+      if (cfg.time.dt && dt > stable && !cfg.time.allow_unstable) return kExitInput;
+      return kExitOk;
+    }
+    if (*list) {
+      const fs::path dir = fs::path(source_dir()) / "experiments";
+      fmt::print("experiments ({}):\n", dir.string());
+      if (fs::exists(dir)) {
+        std::vector<fs::path> files;
+        for (const auto& e : fs::directory_iterator(dir))
+          if (e.path().extension() == ".toml") files.push_back(e.path());
+        std::sort(files.begin(), files.end());
+        for (const auto& f : files) {
+          std::string title;
+          try {
+            title = load_experiment(f.string()).experiment.title;
+          } catch (const InputError& e) {
+            title = std::string("(invalid: ") + e.what() + ")";
+          }
+          fmt::print("  {:<28} {}\n", f.filename().string(), title);
+        }
+      }
+      fmt::print("plugins:\n");
+      list_family<MicromodulusKernel>();
+      list_family<GradientLaw>();
+      list_family<BondRule>();
+      list_family<RightHandSide>();
+      list_family<Integrator>();
+      return kExitOk;
+    }
+    if (*describe) {
+      if (describe_in<MicromodulusKernel>(describe_name) || describe_in<GradientLaw>(describe_name) ||
+          describe_in<BondRule>(describe_name) || describe_in<RightHandSide>(describe_name) ||
+          describe_in<Integrator>(describe_name))
+        return kExitOk;
+      fmt::print(stderr, "pdlab: error: no plugin named \"{}\" (see pdlab list)\n", describe_name);
+      return kExitInput;
+    }
+  } catch (const InputError& e) {
+    print_input_error(e);
+    return kExitInput;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "pdlab: error: {}\n", e.what());
+    return kExitFailure;
+  }
+  return kExitOk;
+}
