@@ -194,6 +194,20 @@ double System::stable_dt() const {
 void System::acceleration(double t, const double* u, double* a) {
   ++rhs_evaluations;
   rhs_model->acceleration(u, a);
+  add_loads(t, a);
+}
+
+void System::apply_initial_velocity(double t0, double* v) const {
+  for (const auto& V : velocities) {
+    const double f = V.history.factor(t0);
+    for (uint32_t i : V.idx) {
+      v[2 * i] = V.vx * f;
+      v[2 * i + 1] = V.vy * f;
+    }
+  }
+}
+
+void System::add_loads(double t, double* a) const {
   for (const auto& L : tractions) {
     const double f = L.history.factor(t);
     for (uint32_t i : L.idx) {
@@ -211,13 +225,23 @@ void System::acceleration(double t, const double* u, double* a) {
   }
 }
 
-void System::apply_initial_velocity(double t0, double* v) const {
-  for (const auto& V : velocities) {
-    const double f = V.history.factor(t0);
-    for (uint32_t i : V.idx) {
-      v[2 * i] = V.vx * f;
-      v[2 * i + 1] = V.vy * f;
-    }
+void System::break_and_accelerate(double t, const double* u, double* a) {
+  if (!cfg_.model.fracture) {
+    acceleration(t, u, a);
+    return;
+  }
+  ++rhs_evaluations;
+  bool tip = false;
+  const size_t nb = rhs_model->break_and_accelerate(u, a, near_tip, &tip);
+  record_breaks(t, nb, tip);
+  add_loads(t, a);
+}
+
+void System::record_breaks(double t, size_t nb, bool tip) {
+  if (nb > 0) {
+    broken_directed += nb;
+    damage_dirty = true;
+    if (tip && !initiation_time) initiation_time = t;
   }
 }
 
@@ -225,11 +249,7 @@ size_t System::break_bonds(double t, const double* u) {
   if (!cfg_.model.fracture) return 0;
   bool tip = false;
   const size_t nb = rhs_model->break_bonds(u, near_tip, &tip);
-  if (nb > 0) {
-    broken_directed += nb;
-    damage_dirty = true;
-    if (tip && !initiation_time) initiation_time = t;
-  }
+  record_breaks(t, nb, tip);
   return nb;
 }
 

@@ -51,6 +51,19 @@ const toml::node* Section::get(const std::string& key, bool required) {
     if (!table_ && !path_.empty())
       throw InputError(file_, line_, key_path(key),
                        fmt::format("missing (section [{}] is required)", path_));
+    // A required key is missing: a key not (yet) read that is one typo away is most likely it
+    // (`lenght` for `length`): report that key, at its line, as finish() would. Stricter than
+    // suggest() (at most a third of the letters, at least one) so that valid keys read later
+    // (G0 next to a missing E) are never taken for typos.
+    if (table_)
+      for (const auto& [k, node] : *table_) {
+        const std::string other(k.str());
+        if (std::find(known_.begin(), known_.end(), other) != known_.end()) continue;
+        if (edit_distance(other, key) > std::max<size_t>(1, key.size() / 3)) continue;
+        throw InputError(file_, node_line(node), key_path(other),
+                         fmt::format("{} (did you mean '{}'?)", path_.empty() ? "unknown section or key" : "unknown key",
+                                     key));
+      }
     fail(key, "missing required key");
   }
   return n;

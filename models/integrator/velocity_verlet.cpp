@@ -43,8 +43,7 @@ public:
         v[k] += half * a[k];
         u[k] += h * v[k];
       }
-      S.break_bonds(t1, u);
-      S.acceleration(t1, u, a);
+      S.break_and_accelerate(t1, u, a);  // break at u(n+1), then a(n+1): one pass over the bonds
 #pragma omp parallel for schedule(static)
       for (long k = 0; k < m; ++k) v[k] += half * a[k];
       t_ = t1;

@@ -102,6 +102,48 @@ public:
     return count;
   }
 
+  // The fused pass: a bond stretched past s0 breaks (it and its twin, which sees the same |y|^2)
+  // and carries no force in this evaluation, exactly as break_bonds then acceleration.
+  size_t break_and_accelerate(const double* u, double* a, const std::vector<uint8_t>& near_tip,
+                              bool* tip_break) override {
+    BondFamily& B = *B_;
+    const double* X = P_->x.data();
+    const double* Y = P_->y.data();
+    const uint32_t* off = B.offset.data();
+    const uint32_t* nbr = B.nbr.data();
+    double* kf = B.kf.data();
+    const double* len = B.len.data();
+    const double* rc2 = B.rc2.data();
+    uint8_t* broken = B.broken.data();
+    const long n = static_cast<long>(P_->n);
+    size_t count = 0;
+    int tip = 0;
+#pragma omp parallel for schedule(static) reduction(+ : count) reduction(| : tip)
+    for (long i = 0; i < n; ++i) {
+      const double xi = X[i], yi = Y[i], ui = u[2 * i], vi = u[2 * i + 1];
+      double fx = 0, fy = 0;
+      for (uint32_t k = off[i]; k < off[i + 1]; ++k) {
+        const uint32_t j = nbr[k];
+        const double ex = (X[j] - xi) + (u[2 * j] - ui);
+        const double ey = (Y[j] - yi) + (u[2 * j + 1] - vi);
+        const double r2 = ex * ex + ey * ey;
+        if (r2 > rc2[k] && !broken[k]) [[unlikely]] {
+          broken[k] = 1;
+          kf[k] = 0.0;
+          ++count;
+          tip |= near_tip[i];
+        }
+        const double f = kf[k] * (1.0 - len[k] / std::sqrt(r2));
+        fx += f * ex;
+        fy += f * ey;
+      }
+      a[2 * i] = fx * inv_rho_[i];
+      a[2 * i + 1] = fy * inv_rho_[i];
+    }
+    *tip_break = tip != 0;
+    return count;
+  }
+
   void strain_energy_density(const double* u, double* W) const override {
     const BondFamily& B = *B_;
     const double* X = P_->x.data();

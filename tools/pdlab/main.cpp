@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <thread>
 
 #include <CLI/CLI.hpp>
 #include <fmt/core.h>
@@ -94,6 +95,9 @@ int main(int argc, char** argv) {
   check->add_option("file", file, "experiment file (TOML)")->required();
   check->add_option("--set", sets, "override a key (repeatable)");
 
+  int bench_reps = 5;
+  auto* bench = app.add_subcommand("bench", "benchmark the right-hand side (bond updates per second, median of repetitions)");
+  bench->add_option("-r,--repetitions", bench_reps, "repetitions (the median is reported)");
   auto* list = app.add_subcommand("list", "list the experiments under experiments/ and every registered plugin");
   std::string describe_name;
   auto* describe = app.add_subcommand("describe", "print a plugin's parameter schema");
@@ -159,6 +163,20 @@ int main(int argc, char** argv) {
       fmt::print("estimated run:   {:.1f} s on {} threads\n", est, omp_get_max_threads());
       if (cfg.time.dt && dt > stable && !cfg.time.allow_unstable) return kExitInput;
       return kExitOk;
+    }
+    if (*bench) {
+      // The Google Benchmark program sits next to this binary in the build tree.
+      const fs::path self = fs::canonical("/proc/self/exe");
+      const fs::path prog = self.parent_path() / "bench" / "pdlab_bench";
+      if (!fs::exists(prog)) {
+        fmt::print(stderr, "pdlab: error: {} not found (configure with -DPDLAB_BUILD_BENCH=ON)\n", prog.string());
+        return kExitFailure;
+      }
+      const std::string cmd = fmt::format("'{}' --benchmark_repetitions={} --benchmark_report_aggregates_only=true "
+                                          "--benchmark_counters_tabular=true", prog.string(), bench_reps);
+      fmt::print("pdlab bench: {} cores on this machine; median of {} repetitions\n", std::thread::hardware_concurrency(), bench_reps);
+      std::fflush(stdout);
+      return std::system(cmd.c_str()) == 0 ? kExitOk : kExitFailure;
     }
     if (*list) {
       const fs::path dir = fs::path(source_dir()) / "experiments";

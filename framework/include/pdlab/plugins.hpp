@@ -62,6 +62,14 @@ public:
   // `near_tip` marks points within a horizon of a pre-crack tip; *tip_break is set when one of
   // them lost a bond.
   virtual size_t break_bonds(const double* u, const std::vector<uint8_t>& near_tip, bool* tip_break) = 0;
+  // break_bonds(u) followed by acceleration(u, a) in one pass over the bonds, for integrators
+  // whose post-step point is also their next force evaluation (velocity Verlet). Same results.
+  virtual size_t break_and_accelerate(const double* u, double* a, const std::vector<uint8_t>& near_tip,
+                                      bool* tip_break) {
+    const size_t nb = break_bonds(u, near_tip, tip_break);
+    acceleration(u, a);
+    return nb;
+  }
   // Strain energy density per point [J/m^3].
   virtual void strain_energy_density(const double* u, double* W) const = 0;
   // sum_j V_j c_ij / |xi_ij| per point, for the Silling-Askari stable step.

@@ -61,6 +61,8 @@ public:
   void acceleration(double t, const double* u, double* a);
   // Post-step bond breaking on an accepted displacement field. Returns directed bonds broken.
   size_t break_bonds(double t, const double* u);
+  // break_bonds(t, u) then acceleration(t, u, a), fused into one pass where the model can.
+  void break_and_accelerate(double t, const double* u, double* a);
   // Called after every accepted step with the full state; observers (probes, work, fault checks)
   // hang here. Throws UnstableError to stop the run.
   std::function<void(long step, double t, const double* u, const double* v)> after_step;
@@ -84,6 +86,8 @@ public:
   double current_time = 0;
 
 private:
+  void add_loads(double t, double* a) const;
+  void record_breaks(double t, size_t nb, bool tip);
   ExperimentConfig cfg_;
 };
 

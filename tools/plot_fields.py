@@ -1,0 +1,101 @@
+#!/usr/bin/python3
+"""Draw the pictures of a pdlab run: damage and strain energy density at every snapshot
+(axes in mm, colour bar, like the paper's figs. 14-17), and the crack length and speed against
+time from history.csv. Reads OUT/fields.h5 and OUT/history.csv, writes OUT/*.png.
+
+Usage: /usr/bin/python3 tools/plot_fields.py OUT [--quiet]
+Runs under Debian's interpreter (python3-matplotlib, python3-h5py, python3-numpy).
+"""
+import csv
+import os
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import h5py  # noqa: E402
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+LABELS = {
+    "damage": ("damage", "damage [-]", "jet", (0.0, 1.0)),
+    "strain_energy_density": ("strain energy density", "W [J/m$^3$]", "jet", None),
+}
+
+
+def field_maps(out, quiet):
+    path = os.path.join(out, "fields.h5")
+    if not os.path.exists(path):
+        return []
+    written = []
+    with h5py.File(path, "r") as f:
+        nx, ny, dx = int(f.attrs["nx"]), int(f.attrs["ny"]), float(f.attrs["dx"])
+        extent = [0.0, nx * dx * 1e3, 0.0, ny * dx * 1e3]
+        aspect_h = max(2.2, 7.5 * ny / nx + 1.0)
+        for name in sorted(k for k in f.keys() if k.startswith("snapshot_")):
+            g = f[name]
+            t = float(g.attrs["time"])
+            for field, (title, unit, cmap, lim) in LABELS.items():
+                if field not in g:
+                    continue
+                img = np.asarray(g[field]).reshape(ny, nx)
+                fig, ax = plt.subplots(figsize=(8.0, aspect_h))
+                vmin, vmax = lim if lim else (0.0, max(float(np.percentile(img, 99.5)), 1e-30))
+                im = ax.imshow(img, origin="lower", extent=extent, cmap=cmap, vmin=vmin, vmax=vmax,
+                               interpolation="nearest")
+                ax.set_xlabel("x [mm]")
+                ax.set_ylabel("y [mm]")
+                ax.set_title(f"{title}, t = {t * 1e6:.1f} $\\mu$s")
+                cb = fig.colorbar(im, ax=ax, fraction=0.025, pad=0.02)
+                cb.set_label(unit + ("" if lim else ", top 0.5% clipped"))
+                fig.tight_layout()
+                png = os.path.join(out, f"{field}_t{t * 1e6:06.1f}us.png")
+                fig.savefig(png, dpi=110)
+                plt.close(fig)
+                written.append(png)
+    return written
+
+
+def crack_history(out):
+    path = os.path.join(out, "history.csv")
+    if not os.path.exists(path):
+        return []
+    t, length, speed = [], [], []
+    with open(path) as fh:
+        for row in csv.DictReader(fh):
+            if row.get("crack_length"):
+                t.append(float(row["time"]) * 1e6)
+                length.append(float(row["crack_length"]) * 1e3)
+                speed.append(float(row["crack_speed"]))
+    if not t:
+        return []
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    a1.plot(t, length)
+    a1.set_ylabel("crack length [mm]")
+    a1.grid(alpha=0.3)
+    a2.plot(t, speed)
+    a2.set_ylabel("crack-tip speed [m/s]")
+    a2.set_xlabel("t [$\\mu$s]")
+    a2.grid(alpha=0.3)
+    fig.suptitle("crack tip (damage >= tip_damage, connected to the pre-crack)")
+    fig.tight_layout()
+    png = os.path.join(out, "crack_history.png")
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
+    return [png]
+
+
+def main(argv):
+    if len(argv) < 2:
+        print(__doc__, file=sys.stderr)
+        return 2
+    out = argv[1]
+    quiet = "--quiet" in argv
+    written = field_maps(out, quiet) + crack_history(out)
+    if not quiet:
+        print(f"pdlab: wrote {len(written)} pictures in {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))

@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# Install pdlab's Debian 12 packages (when missing), configure and build into build/.
+# Idempotent: a second call only rebuilds what changed. Runs as root or through sudo.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+PACKAGES=(
+  g++ cmake make pkg-config
+  libsundials-dev        # ARKODE explicit integrators (SUNDIALS 6.4)
+  libeigen3-dev          # Eigen 3.4
+  libtomlplusplus-dev    # experiment files (TOML++ 3.3)
+  libcli11-dev           # the command line (CLI11 2.1)
+  libfmt-dev             # formatting (fmt 9)
+  libhdf5-dev hdf5-tools # field output (HDF5 1.10, C API) and h5dump for its tests
+  nlohmann-json3-dev     # summary.json, sweep indexes
+  doctest-dev            # tests
+  libbenchmark-dev       # pdlab bench (Google Benchmark)
+  python3 python3-matplotlib python3-h5py python3-numpy  # the pictures
+)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  [[ "$p" == \#* ]] && continue
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]})); then
+  SUDO=""
+  [[ $(id -u) -ne 0 ]] && SUDO="sudo"
+  echo "pdlab setup: installing ${missing[*]}"
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null
+cmake --build build -j"$(nproc)"
