@@ -19,7 +19,7 @@ InputError::InputError(std::string file, int line, std::string key, std::string 
     : std::runtime_error(format_input_error(file, line, key, message)),
       file_(std::move(file)), key_(std::move(key)), message_(std::move(message)), line_(line) {}
 
-static size_t edit_distance(const std::string& a, const std::string& b) {
+size_t edit_distance(const std::string& a, const std::string& b) {
   std::vector<size_t> prev(b.size() + 1), cur(b.size() + 1);
   for (size_t j = 0; j <= b.size(); ++j) prev[j] = j;
   for (size_t i = 1; i <= a.size(); ++i) {

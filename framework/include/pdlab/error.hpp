@@ -2,6 +2,7 @@
 // An InputError always names the file, the line (0 when unknown), the key and what was expected,
 // so the CLI can print it as one line: "file.toml:LINE: key 'a.b': expected ..., got ...".
 #pragma once
+#include <cstddef>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -34,6 +35,8 @@ private:
   double time_;
 };
 
+// Levenshtein distance (insertions, deletions, substitutions).
+size_t edit_distance(const std::string& a, const std::string& b);
 // Levenshtein-nearest candidate, or "" when none is close enough to suggest.
 
 std::string suggest(const std::string& word, const std::vector<std::string>& candidates);
