@@ -17,6 +17,7 @@
 #include "pdlab/integrator.hpp"
 #include "pdlab/plugins.hpp"
 #include "pdlab/simulation.hpp"
+#include "pdlab/study.hpp"
 #include "pdlab/system.hpp"
 
 namespace fs = std::filesystem;
@@ -90,6 +91,10 @@ int main(int argc, char** argv) {
   run->add_option("-t,--threads", threads, "OpenMP threads (default: all cores)");
   run->add_flag("-q,--quiet", quiet, "no progress output");
   run->add_flag("--no-plots", no_plots, "do not draw PNG pictures");
+  int jobs = 1;
+  bool force = false;
+  run->add_option("-j,--jobs", jobs, "studies: variants run at once")->check(CLI::PositiveNumber);
+  run->add_flag("--force", force, "studies: rerun variants whose results are up to date");
 
   auto* check = app.add_subcommand("check", "validate an experiment file and print what a run would do");
   check->add_option("file", file, "experiment file (TOML)")->required();
@@ -112,6 +117,26 @@ int main(int argc, char** argv) {
   if (threads > 0) omp_set_num_threads(threads);
 
   try {
+    if (*run && is_study_file(file)) {
+      const StudySpec st = load_study(file, sets);
+      StudyRunOptions so;
+      so.out_dir = out_dir.empty() ? (fs::path("out") / st.name).string() : out_dir;
+      so.exe = fs::canonical("/proc/self/exe").string();
+      so.jobs = jobs;
+      so.force = force;
+      so.quiet = quiet;
+      so.plots = !no_plots;
+      const int rc = run_study(st, so);
+      if (!no_plots) {
+        const fs::path script = fs::path(source_dir()) / "tools" / "plot_study.py";
+        const std::string py = fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
+        if (fs::exists(script) &&
+            std::system(fmt::format("{} '{}' '{}'{}", py, script.string(), so.out_dir, quiet ? " --quiet" : "").c_str()) != 0)
+          fmt::print(stderr, "pdlab: warning: study plots failed; the data files are intact\n");
+      }
+      if (!quiet) fmt::print("{}: {} variants, index in {}/sweep.json and sweep.csv\n", st.name, st.variants.size(), so.out_dir);
+      return rc;
+    }
     if (*run) {
       const ExperimentConfig cfg = load_experiment(file, sets);
       RunOptions opt;
@@ -140,6 +165,15 @@ int main(int argc, char** argv) {
       fmt::print("  wall time {:.2f} s on {} threads, {:.3g} bond updates/s\n", s["wall_time_s"].get<double>(),
                  s["threads"].get<int>(), s["bond_updates_per_s"].get<double>());
       fmt::print("  output: {}\n", opt.out_dir);
+      return kExitOk;
+    }
+    if (*check && is_study_file(file)) {
+      const StudySpec st = load_study(file, sets);
+      fmt::print("study {}: {} variants of {}\n", st.name, st.variants.size(), st.base);
+      for (const auto& v : st.variants) {
+        System S(load_experiment(st.base, v.overrides));
+        fmt::print("  {:<24} {:>7} points  stable dt {:.4g} s  {}\n", v.name, S.n(), S.stable_dt(), fmt::join(v.overrides, " "));
+      }
       return kExitOk;
     }
     if (*check) {

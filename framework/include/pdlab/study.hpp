@@ -1,0 +1,41 @@
+// Studies: one file names a base experiment and its variants (each a list of overrides in the
+// --set syntax), or a sweep over one key. `pdlab run` on a study runs every variant into
+// OUT/<variant>/, optionally in parallel, skips variants whose results are up to date (same
+// resolved configuration, completed), and writes OUT/sweep.json and OUT/sweep.csv.
+//
+//   [study]
+//   name = "single_variants"; title = "..."; base = "rousseau_single.toml" (relative to this file)
+//   [[variant]]  name = "constant_average", set = ["model.micromodulus=constant", "model.bond=average"]
+//   [sweep]      key = "time.dt", values = [2e-8, 4e-8], names = ["dt_0.02us", "dt_0.04us"] (optional)
+//                set = ["..."] (optional, applied to every sweep point)
+#pragma once
+#include <string>
+#include <vector>
+
+namespace pdlab {
+
+struct VariantSpec {
+  std::string name;
+  std::vector<std::string> overrides;
+};
+
+struct StudySpec {
+  std::string file, name, title, source, base;  // base: resolved path
+  std::vector<std::string> assumptions;
+  std::vector<VariantSpec> variants;
+};
+
+// True when the TOML file has a [study] table (it cannot be run as a plain experiment).
+bool is_study_file(const std::string& path);
+// Read and check a study file, including every variant's resolved experiment. Throws InputError.
+StudySpec load_study(const std::string& path, const std::vector<std::string>& extra_overrides = {});
+
+struct StudyRunOptions {
+  std::string out_dir, exe;  // exe: the pdlab binary that runs each variant
+  int jobs = 1;
+  bool force = false, quiet = false, plots = true;
+};
+// Returns the worst exit code of the variants (0 when all completed).
+int run_study(const StudySpec& s, const StudyRunOptions& opt);
+
+}  // namespace pdlab

@@ -1,0 +1,262 @@
+// Studies and sweeps (study.hpp): each variant runs as its own `pdlab run` process, so a crash
+// or an unstable variant cannot take the others down, and -j N runs N at once.
+#include "pdlab/study.hpp"
+
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include <fmt/core.h>
+#include <nlohmann/json.hpp>
+#include <toml++/toml.h>
+
+#include "pdlab/config.hpp"
+#include "pdlab/error.hpp"
+#include "pdlab/output.hpp"
+#include "pdlab/toml_reader.hpp"
+
+namespace fs = std::filesystem;
+
+namespace pdlab {
+
+bool is_study_file(const std::string& path) {
+  try {
+    const toml::table t = toml::parse_file(path);
+    return t.contains("study");
+  } catch (const toml::parse_error&) {
+    return false;
+  }
+}
+
+static std::string toml_literal(const toml::node& n) {
+  std::ostringstream os;
+  if (const auto* a = n.as_array()) os << *a;
+  else if (n.is_string()) os << '"' << *n.value<std::string>() << '"';
+  else if (n.is_integer()) os << *n.value<int64_t>();
+  else if (n.is_floating_point()) os << fmt::format("{:.17g}", *n.value<double>());
+  else if (n.is_boolean()) os << (*n.value<bool>() ? "true" : "false");
+  return os.str();
+}
+
+static std::string short_value(const toml::node& n) {
+  std::string s = toml_literal(n);
+  std::string out;
+  for (char c : s)
+    if (std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '-' || c == '_') out += c;
+    else if (!out.empty() && out.back() != '_') out += '_';
+  while (!out.empty() && out.back() == '_') out.pop_back();
+  return out.empty() ? "value" : out;
+}
+
+StudySpec load_study(const std::string& path, const std::vector<std::string>& extra) {
+  toml::table root;
+  try {
+    root = toml::parse_file(path);
+  } catch (const toml::parse_error& e) {
+    throw InputError(path, static_cast<int>(e.source().begin.line), "", fmt::format("TOML syntax error: {}", e.description()));
+  }
+  StudySpec s;
+  s.file = path;
+  Section top(&root, "", path, 1);
+  Section st = top.sub("study", true);
+  s.name = st.string("name");
+  s.title = st.string("title", "");
+  s.source = st.string("source", "");
+  s.assumptions = st.strings("assumptions", std::vector<std::string>{});
+  const std::string base = st.string("base");
+  s.base = (fs::path(path).parent_path() / base).string();
+  if (!fs::exists(s.base)) st.fail("base", fmt::format("expected an experiment file, but {} does not exist", s.base));
+  st.finish();
+  for (auto& v : top.array_of_tables("variant")) {
+    VariantSpec vs;
+    vs.name = v.string("name");
+    if (vs.name.empty() || vs.name.find_first_of("/\\ \t") != std::string::npos)
+      v.fail("name", "expected a non-empty name without spaces or slashes (it names the variant's folder)");
+    vs.overrides = v.strings("set", std::vector<std::string>{});
+    v.finish();
+    s.variants.push_back(vs);
+  }
+  Section sw = top.sub("sweep");
+  if (sw.present()) {
+    const std::string key = sw.string("key");
+    const toml::array* values = root["sweep"]["values"].as_array();
+    sw.allow("values");
+    if (!values || values->empty()) sw.fail("values", "expected a non-empty array of values for the swept key");
+    auto names = sw.strings("names", std::vector<std::string>{});
+    if (!names.empty() && names.size() != values->size())
+      sw.fail("names", fmt::format("expected {} names, one per value, got {}", values->size(), names.size()));
+    auto common = sw.strings("set", std::vector<std::string>{});
+    size_t i = 0;
+    for (const auto& val : *values) {
+      VariantSpec vs;
+      vs.name = names.empty() ? fmt::format("{}_{}", key.substr(key.rfind('.') + 1), short_value(val)) : names[i];
+      vs.overrides = common;
+      vs.overrides.push_back(key + "=" + toml_literal(val));
+      s.variants.push_back(vs);
+      ++i;
+    }
+    sw.finish();
+  }
+  top.finish();
+  if (s.variants.empty()) throw InputError(path, 0, "variant", "a study needs at least one [[variant]] or a [sweep]");
+  for (size_t a = 0; a < s.variants.size(); ++a)
+    for (size_t b = a + 1; b < s.variants.size(); ++b)
+      if (s.variants[a].name == s.variants[b].name)
+        throw InputError(path, 0, "variant", fmt::format("duplicate variant name \"{}\"", s.variants[a].name));
+  // Every variant must be a valid experiment before anything runs.
+  for (auto& v : s.variants) {
+    v.overrides.insert(v.overrides.end(), extra.begin(), extra.end());
+    try {
+      load_experiment(s.base, v.overrides);
+    } catch (const InputError& e) {
+      throw InputError(path, 0, "variant " + v.name, e.what());
+    }
+  }
+  return s;
+}
+
+static std::string shell_quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+int run_study(const StudySpec& s, const StudyRunOptions& opt) {
+  fs::create_directories(opt.out_dir);
+  struct Row {
+    std::string status = "pending";
+    int code = 0;
+    bool skipped = false;
+    double wall = 0;
+    nlohmann::json summary;
+  };
+  std::vector<Row> rows(s.variants.size());
+  const int threads_per_job = std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / std::max(1, opt.jobs));
+  std::atomic<size_t> next{0};
+  std::mutex print_mutex;
+  auto worker = [&] {
+    for (size_t k; (k = next++) < s.variants.size();) {
+      const auto& v = s.variants[k];
+      const fs::path dir = fs::path(opt.out_dir) / v.name;
+      // Up to date = the same resolved configuration completed before.
+      std::ostringstream resolved;
+      resolved << load_experiment(s.base, v.overrides).raw;
+      const std::string key = std::string(PDLAB_VERSION) + "\n" + resolved.str();
+      const fs::path stamp = dir / "config.resolved.toml";
+      bool fresh = false;
+      if (!opt.force && fs::exists(stamp) && fs::exists(dir / "summary.json")) {
+        std::ifstream in(stamp);
+        std::stringstream old;
+        old << in.rdbuf();
+        try {
+          std::ifstream js(dir / "summary.json");
+          const auto j = nlohmann::json::parse(js);
+          fresh = old.str() == key && j.value("status", "") == "completed";
+          if (fresh) rows[k].summary = j;
+        } catch (...) {
+          fresh = false;
+        }
+      }
+      if (fresh) {
+        rows[k].status = "completed";
+        rows[k].skipped = true;
+        std::lock_guard<std::mutex> g(print_mutex);
+        if (!opt.quiet) fmt::print("pdlab study {}: {} is up to date (--force reruns it)\n", s.name, v.name);
+        continue;
+      }
+      std::string cmd = shell_quote(opt.exe) + " run " + shell_quote(s.base) + " -q -o " + shell_quote(dir.string()) +
+                        fmt::format(" -t {}", threads_per_job) + (opt.plots ? "" : " --no-plots");
+      for (const auto& o : v.overrides) cmd += " --set " + shell_quote(o);
+      cmd += " > " + shell_quote((fs::path(opt.out_dir) / (v.name + ".log")).string()) + " 2>&1";
+      if (!opt.quiet) {
+        std::lock_guard<std::mutex> g(print_mutex);
+        fmt::print("pdlab study {}: running {} ({}/{})\n", s.name, v.name, k + 1, s.variants.size());
+        std::fflush(stdout);
+      }
+      const auto t0 = std::chrono::steady_clock::now();
+      const int rc = std::system(cmd.c_str());
+      rows[k].wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      rows[k].code = WIFEXITED(rc) ? WEXITSTATUS(rc) : 1;
+      try {
+        std::ifstream js(dir / "summary.json");
+        rows[k].summary = nlohmann::json::parse(js);
+        rows[k].status = rows[k].summary.value("status", "failed");
+      } catch (...) {
+        rows[k].status = "failed";
+      }
+      if (rows[k].code == 0 && rows[k].status == "completed") write_file_atomic(stamp.string(), key);
+      std::lock_guard<std::mutex> g(print_mutex);
+      if (!opt.quiet)
+        fmt::print("pdlab study {}: {} {} in {:.1f} s{}\n", s.name, v.name, rows[k].status, rows[k].wall,
+                   rows[k].code ? fmt::format(" (exit {}; see {}.log)", rows[k].code, v.name) : "");
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int j = 0; j < std::max(1, opt.jobs); ++j) pool.emplace_back(worker);
+  for (auto& t : pool) t.join();
+
+  // --- the index ---
+  using nlohmann::json;
+  json idx;
+  idx["study"] = s.name;
+  idx["title"] = s.title;
+  idx["source"] = s.source;
+  idx["base"] = s.base;
+  idx["assumptions"] = s.assumptions;
+  json arr = json::array();
+  std::string csv = "variant,status,skipped,overrides,points,steps,wall_time_s,arrival_time,initiation_time,crack_length,crack_max_speed,broken_bonds\n";
+  auto num = [](const json& j, std::initializer_list<const char*> path) -> json {
+    const json* p = &j;
+    for (const char* k : path) {
+      if (!p->is_object() || !p->contains(k)) return nullptr;
+      p = &(*p)[k];
+    }
+    return *p;
+  };
+  auto cell = [](const json& v) { return v.is_null() ? std::string() : v.dump(); };
+  int worst = 0;
+  for (size_t k = 0; k < rows.size(); ++k) {
+    const auto& r = rows[k];
+    const auto& v = s.variants[k];
+    json arrival = nullptr;
+    if (r.summary.contains("probes") && r.summary["probes"].is_object() && !r.summary["probes"].empty())
+      arrival = r.summary["probes"].begin().value().value("arrival_time", json(nullptr));
+    json row = {{"variant", v.name},
+                {"status", r.status},
+                {"skipped", r.skipped},
+                {"overrides", v.overrides},
+                {"dir", v.name},
+                {"points", num(r.summary, {"points"})},
+                {"steps", num(r.summary, {"steps"})},
+                {"wall_time_s", r.skipped ? num(r.summary, {"wall_time_s"}) : json(r.wall)},
+                {"arrival_time", arrival},
+                {"initiation_time", num(r.summary, {"crack", "initiation_time"})},
+                {"crack_length", num(r.summary, {"crack", "length"})},
+                {"crack_max_speed", num(r.summary, {"crack", "max_speed"})},
+                {"broken_bonds", num(r.summary, {"broken_bonds"})}};
+    arr.push_back(row);
+    std::string ov;
+    for (const auto& o : v.overrides) ov += (ov.empty() ? "" : "; ") + o;
+    std::string ovq = "\"";
+    for (char c : ov) ovq += c == '"' ? std::string("\"\"") : std::string(1, c);
+    ovq += "\"";
+    csv += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{}\n", v.name, r.status, r.skipped ? 1 : 0, ovq, cell(row["points"]),
+                       cell(row["steps"]), cell(row["wall_time_s"]), cell(row["arrival_time"]), cell(row["initiation_time"]),
+                       cell(row["crack_length"]), cell(row["crack_max_speed"]), cell(row["broken_bonds"]));
+    if (r.status != "completed") worst = std::max(worst, r.code ? r.code : 1);
+  }
+  idx["variants"] = arr;
+  write_file_atomic((fs::path(opt.out_dir) / "sweep.json").string(), idx.dump(2) + "\n");
+  write_file_atomic((fs::path(opt.out_dir) / "sweep.csv").string(), csv);
+  return worst;
+}
+
+}  // namespace pdlab
