@@ -1,7 +1,16 @@
 find_package(doctest REQUIRED)
 # Test sources are compiled into the executables themselves: doctest cases in a static library
-# are dropped at link time (../shared/style.md).
-add_executable(pdlab_verification test_main.cpp test_verification.cpp)
-target_link_libraries(pdlab_verification PRIVATE pdlab_core doctest::doctest)
-add_test(NAME verification COMMAND pdlab_verification)
-set_tests_properties(verification PROPERTIES LABELS verification)
+# are dropped at link time (../shared/style.md). One executable per area, each a ctest label.
+function(pdlab_test name label)
+  add_executable(${name} test_main.cpp ${ARGN})
+  target_link_libraries(${name} PRIVATE pdlab_core doctest::doctest)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE PDLAB_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
+                                             PDLAB_EXE="$<TARGET_FILE:pdlab>")
+  add_dependencies(${name} pdlab)
+  add_test(NAME ${name} COMMAND ${name})
+  set_tests_properties(${name} PROPERTIES LABELS ${label})
+endfunction()
+
+pdlab_test(test_verification verification test_verification.cpp)
+pdlab_test(test_config config test_config.cpp)

@@ -309,8 +309,10 @@ static ExperimentConfig build(const toml::table& root, const std::string& file) 
           s.fail("span", fmt::format("expected [a, b] with 0 <= a < b <= {} m (along the {} edge), got [{}, {}]",
                                      edge_len, l.edge, sp[0], sp[1]));
         l.span = std::array<double, 2>{sp[0], sp[1]};
+        l.select_line = s.line_of("span");
       } else {
         s.allow("span");
+        l.select_line = l.line;
       }
       auto t = s.vec("traction", 2);
       l.traction = {t[0], t[1]};
@@ -318,6 +320,7 @@ static ExperimentConfig build(const toml::table& root, const std::string& file) 
         if (s.has(k)) s.fail(k, "belongs to kind = \"velocity\", not \"traction\"");
     } else {
       l.box = read_box(s, "box", c);
+      l.select_line = s.line_of("box");
       auto v = s.vec("velocity", 2);
       l.velocity = {v[0], v[1]};
       for (const char* k : {"edge", "span", "traction"})
@@ -334,6 +337,7 @@ static ExperimentConfig build(const toml::table& root, const std::string& file) 
     c.time.params = plugin_params<Integrator>(s, "integrator", c.time.integrator);
     c.time.end = s.positive("end", std::nullopt, "a positive end time in s");
     c.time.dt = s.opt_positive("dt", "a positive time step in s");
+    c.time.dt_line = s.line_of("dt");
     c.time.safety = s.opt_positive("safety", "a positive fraction of the stable step");
     if (c.time.dt && c.time.safety) s.fail("safety", "conflicts with dt: give one of dt or safety");
     if (!c.time.dt && !c.time.safety) s.fail("dt", "missing: give one of dt (s) or safety (fraction of the stable step)");

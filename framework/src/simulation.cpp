@@ -114,7 +114,7 @@ RunResult run_experiment(const ExperimentConfig& cfg, const RunOptions& opt) {
   const double stable = S.stable_dt();
   double dt = cfg.time.dt ? *cfg.time.dt : *cfg.time.safety * stable;
   if (cfg.time.dt && dt > stable && !cfg.time.allow_unstable)
-    throw InputError(cfg.file, 0, "time.dt",
+    throw InputError(cfg.file, cfg.time.dt_line, "time.dt",
                      fmt::format("expected dt at most the stable estimate {:.4g} s (Silling & Askari 2005), got {:.4g}; "
                                  "set time.allow_unstable = true to run anyway", stable, dt));
   const auto* integ_info = Registry<Integrator>::instance().find(cfg.time.integrator);

@@ -100,13 +100,16 @@ System::System(const ExperimentConfig& cfg) : cfg_(cfg) {
   near_tip.assign(P.n, 0);
   crack_seed.assign(P.n, 0);
   for (const auto& c : cfg.cracks) {
+    // Each pair is tested once (i < j) and removed with its twin: where a crack end lies on a
+    // bond line, the crossing test's round-off depends on the bond's direction, and testing both
+    // directions could remove i -> j but keep j -> i (unbalanced forces).
     for (size_t i = 0; i < P.n; ++i)
       for (uint32_t k = B.offset[i]; k < B.offset[i + 1]; ++k) {
         const uint32_t j = B.nbr[k];
-        if (!B.broken[k] &&
+        if (j > i && !B.broken[k] &&
             segments_cross(c.from[0], c.from[1], c.to[0], c.to[1], P.x[i], P.y[i], P.x[j], P.y[j])) {
-          B.broken[k] = 1;
-          ++precrack_bonds;
+          B.broken[k] = B.broken[B.twin[k]] = 1;
+          precrack_bonds += 2;
         }
       }
     // A crack end is a tip unless it lies within half a spacing of the plate's edge (a mouth).
@@ -158,7 +161,7 @@ System::System(const ExperimentConfig& cfg) : cfg_(cfg) {
         if (outer && along >= a - tol && along <= b + tol) t.idx.push_back(static_cast<uint32_t>(i));
       }
       if (t.idx.empty())
-        throw InputError(cfg.file, s.line, key + ".span",
+        throw InputError(cfg.file, s.select_line, key + ".span",
                          fmt::format("the load selects no points: no cell centre of the {} edge lies in [{}, {}] m "
                                      "(spacing {} m)", s.edge, a, b, dx));
       // Total force = traction x segment length x thickness, shared equally by the outer layer.
@@ -173,7 +176,7 @@ System::System(const ExperimentConfig& cfg) : cfg_(cfg) {
       for (size_t i = 0; i < P.n; ++i)
         if (s.box.contains(P.x[i], P.y[i])) v.idx.push_back(static_cast<uint32_t>(i));
       if (v.idx.empty())
-        throw InputError(cfg.file, s.line, key + ".box",
+        throw InputError(cfg.file, s.select_line, key + ".box",
                          fmt::format("the load selects no points: no cell centre lies in the box (spacing {} m)", dx));
       velocities.push_back(std::move(v));
     }

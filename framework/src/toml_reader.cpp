@@ -40,8 +40,15 @@ int Section::line_of(const std::string& key) const {
   return line_;
 }
 
+// Parsed values carry their line; a value that came from --set (apply_override) has none, and
+// the message says so rather than pointing into the file.
+static std::string origin(const toml::node& n, const std::string& message) {
+  return node_line(n) == 0 ? message + " (set by --set)" : message;
+}
+
 void Section::fail(const std::string& key, const std::string& message) const {
-  throw InputError(file_, line_of(key), key_path(key), message);
+  const toml::node* n = table_ ? table_->get(key) : nullptr;
+  throw InputError(file_, line_of(key), key_path(key), n ? origin(*n, message) : message);
 }
 
 const toml::node* Section::get(const std::string& key, bool required) {
@@ -61,10 +68,10 @@ const toml::node* Section::get(const std::string& key, bool required) {
         if (std::find(known_.begin(), known_.end(), other) != known_.end()) continue;
         if (edit_distance(other, key) > std::max<size_t>(1, key.size() / 3)) continue;
         throw InputError(file_, node_line(node), key_path(other),
-                         fmt::format("{} (did you mean '{}'?)", path_.empty() ? "unknown section or key" : "unknown key",
-                                     key));
+                         origin(node, fmt::format("{} (did you mean '{}'?)",
+                                                  path_.empty() ? "unknown section or key" : "unknown key", key)));
       }
-    fail(key, "missing required key");
+    fail(key, path_.empty() ? fmt::format("missing required section [{}]", key) : "missing required key");
   }
   return n;
 }
@@ -220,9 +227,11 @@ void Section::finish() const {
     if (std::find(known_.begin(), known_.end(), key) != known_.end()) continue;
     std::string hint = suggest(key, known_);
     const std::string what = path_.empty() ? "unknown section or key" : "unknown key";
-    throw InputError(file_, node_line(node), key_path(key),
-                     hint.empty() ? fmt::format("{} (known: {})", what, fmt::join(known_, ", "))
-                                  : fmt::format("{} (did you mean '{}'?)", what, hint));
+    const std::string message =
+        !hint.empty()   ? fmt::format("{} (did you mean '{}'?)", what, hint)
+        : known_.empty() ? fmt::format("{} ([{}] takes no keys)", what, path_)
+                         : fmt::format("{} (known: {})", what, fmt::join(known_, ", "));
+    throw InputError(file_, node_line(node), key_path(key), origin(node, message));
   }
 }
 

@@ -42,6 +42,7 @@ struct LoadSpec {
   std::array<double, 2> velocity{};  // [m/s]
   History history;
   int line = 0;
+  int select_line = 0;  // line of span (or box): System names it when the load selects no points
 };
 
 struct ProbeSpec {
@@ -87,6 +88,7 @@ struct ExperimentConfig {
     std::string integrator = "velocity_verlet";
     double end = 0;
     std::optional<double> dt, safety;
+    int dt_line = 0;  // line of time.dt: run_experiment's stability refusal names it
     bool allow_unstable = false;
     double energy_bound = 10;  // unstable when total energy > energy_bound * max(work, floor)
     ParamValues params;
