@@ -16,6 +16,7 @@ PACKAGES=(
   doctest-dev            # tests
   libbenchmark-dev       # pdlab bench (Google Benchmark)
   python3 python3-matplotlib python3-h5py python3-numpy  # the pictures
+  python3-markdown       # report/index.html from report/index.md (pdlab reproduce)
 )
 
 missing=()

@@ -1,5 +1,6 @@
 // pdlab: the command line. run | check | list | describe.
 // Exit codes: 0 ok, 1 failure (I/O, internal), 2 bad input, 3 the run went unstable.
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cstdlib>
@@ -100,6 +101,13 @@ int main(int argc, char** argv) {
   check->add_option("file", file, "experiment file (TOML)")->required();
   check->add_option("--set", sets, "override a key (repeatable)");
 
+  // validate and reproduce are Python drivers (tools/validate.py, tools/reproduce.py) that call
+  // this binary for every run; everything after the subcommand is passed on.
+  std::vector<std::string> script_args;
+  auto* validate = app.add_subcommand("validate", "run the validation checks against the paper and the experiment");
+  validate->allow_extras();
+  auto* reproduce = app.add_subcommand("reproduce", "run every registered study and write report/index.md");
+  reproduce->allow_extras();
   int bench_reps = 5;
   auto* bench = app.add_subcommand("bench", "benchmark the right-hand side (bond updates per second, median of repetitions)");
   bench->add_option("-r,--repetitions", bench_reps, "repetitions (the median is reported)");
@@ -197,6 +205,15 @@ int main(int argc, char** argv) {
       fmt::print("estimated run:   {:.1f} s on {} threads\n", est, omp_get_max_threads());
       if (cfg.time.dt && dt > stable && !cfg.time.allow_unstable) return kExitInput;
       return kExitOk;
+    }
+    if (*validate || *reproduce) {
+      const char* script = *validate ? "validate.py" : "reproduce.py";
+      const fs::path path = fs::path(source_dir()) / "tools" / script;
+      const std::string py = fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
+      std::string cmd = fmt::format("{} '{}' --pdlab '{}'", py, path.string(), fs::canonical("/proc/self/exe").string());
+      for (const auto& a : (*validate ? validate : reproduce)->remaining()) cmd += " '" + a + "'";
+      const int rc = std::system(cmd.c_str());
+      return WIFEXITED(rc) ? WEXITSTATUS(rc) : kExitFailure;
     }
     if (*bench) {
       // The Google Benchmark program sits next to this binary in the build tree.
