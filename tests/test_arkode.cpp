@@ -1,0 +1,331 @@
+// The ARKODE integrator plugin (models/integrator/arkode.cpp): temporal order of accuracy of its
+// explicit tables on a smooth elastic wave, parameter checking, adaptive runs on a cracked plate,
+// exact stop times, and exceptions from the observers crossing ARKODE's C frames.
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <iterator>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <omp.h>
+
+#include "pdlab/config.hpp"
+#include "pdlab/error.hpp"
+#include "pdlab/integrator.hpp"
+#include "pdlab/system.hpp"
+
+using namespace pdlab;
+
+namespace {
+
+// A 24 x 24 mm homogeneous plate, 576 points, no fracture and no loads: the elastic wave from a
+// smooth initial displacement pulse is a smooth solution of a smooth ODE system. Double-precision
+// bond forces: the high-order tables reach errors of 1e-12, far below float's round-off.
+const char* kWavePlate = R"(
+[experiment]
+name = "arkode_wave"
+[geometry]
+length = 0.024
+width = 0.024
+thickness = 0.001
+[discretization]
+dx = 1.0e-3
+m = 3
+[material]
+gradient = "homogeneous"
+E = 70.0e9
+rho = 2700.0
+G0 = 1.0e4
+[model]
+fracture = false
+[model.bond_based]
+precision = "double"   # "mixed" (float per bond): errors stall near 2e-8 relative
+[time]
+end = 5.0e-6
+dt = 0.05e-6
+)";
+
+std::unique_ptr<Integrator> make_integrator(const ExperimentConfig& cfg) {
+  const auto* info = Registry<Integrator>::instance().find(cfg.time.integrator);
+  REQUIRE(info != nullptr);
+  return info->make(cfg.time.params);
+}
+
+ExperimentConfig wave_config(const std::string& integrator, const std::string& method = "") {
+  std::vector<std::string> o = {"time.integrator=" + integrator};
+  if (!method.empty()) o.push_back("time.arkode.method=" + method);
+  return load_experiment_text(kWavePlate, "wave.toml", o);
+}
+
+// A Gaussian pulse, radial, of width 3 mm and amplitude 1 um, centred off the plate's axes.
+void set_pulse(System& S) {
+  const double xc = 0.011, yc = 0.013, s = 3.0e-3, A = 1.0e-6;
+  for (size_t i = 0; i < S.n(); ++i) {
+    const double dx = S.points.x[i] - xc, dy = S.points.y[i] - yc;
+    const double g = A * std::exp(-(dx * dx + dy * dy) / (2 * s * s)) / s;
+    S.u()[2 * i] = g * dx;
+    S.u()[2 * i + 1] = g * dy;
+  }
+}
+
+// Displacements at T after fixed steps h = T / steps.
+std::vector<double> wave_run(const std::string& integrator, const std::string& method, double T, long steps) {
+  ExperimentConfig cfg = wave_config(integrator, method);
+  System S(cfg);
+  set_pulse(S);
+  auto integ = make_integrator(cfg);
+  integ->init(S, 0.0, T / static_cast<double>(steps));
+  integ->advance_to(T);
+  CHECK(integ->time() == T);
+  CHECK(integ->steps() == steps);
+  return std::vector<double>(S.u(), S.u() + 2 * S.n());
+}
+
+double l2_diff(const std::vector<double>& a, const std::vector<double>& b) {
+  double s = 0;
+  for (size_t k = 0; k < a.size(); ++k) s += (a[k] - b[k]) * (a[k] - b[k]);
+  return std::sqrt(s);
+}
+
+double l2(const std::vector<double>& a) {
+  double s = 0;
+  for (double x : a) s += x * x;
+  return std::sqrt(s);
+}
+
+}  // namespace
+
+// One row per explicit table of SUNDIALS 6.4, with its nominal order and the coarser of the two
+// step counts over T that measure it: in the asymptotic range, above the round-off floor of the
+// stretch computation (~1e-13 relative) at the finer count. (6.4 has no ARKODE_FORWARD_EULER_1_1.)
+struct OrderCase {
+  std::string method;
+  int order;
+  long steps;
+};
+const OrderCase kOrderCases[] = {
+    {"ARKODE_HEUN_EULER_2_1_2", 2, 20},      {"ARKODE_BOGACKI_SHAMPINE_4_2_3", 3, 20},
+    {"ARKODE_ARK324L2SA_ERK_4_2_3", 3, 20},  {"ARKODE_KNOTH_WOLKE_3_3", 3, 20},
+    {"ARKODE_ZONNEVELD_5_3_4", 4, 20},       {"ARKODE_ARK436L2SA_ERK_6_3_4", 4, 20},
+    {"ARKODE_SAYFY_ABURUB_6_3_4", 4, 20},    {"ARKODE_ARK437L2SA_ERK_7_3_4", 4, 20},
+    {"ARKODE_CASH_KARP_6_4_5", 5, 40},       {"ARKODE_FEHLBERG_6_4_5", 5, 40},
+    {"ARKODE_DORMAND_PRINCE_7_4_5", 5, 40},  {"ARKODE_ARK548L2SA_ERK_8_4_5", 5, 40},
+    {"ARKODE_ARK548L2SAb_ERK_8_4_5", 5, 40}, {"ARKODE_VERNER_8_5_6", 6, 40},
+    {"ARKODE_FEHLBERG_13_7_8", 8, 12},
+};
+
+TEST_CASE("arkode: every explicit table converges at its nominal order on a smooth elastic wave; velocity Verlet at 2") {
+  omp_set_num_threads(1);  // 576 points: threads cost more than they save
+  const double T = 2.0e-6;  // 11 stable steps; the pulse's wave crosses about half the plate
+  // Reference: the 8th-order table at h = T/160, 1/14 of the stable step.
+  const auto ref = wave_run("arkode", "ARKODE_FEHLBERG_13_7_8", T, 160);
+  const double norm = l2(ref);
+  REQUIRE(norm > 0);
+  // Relative L2 errors of u(T) at T/n and T/2n, and the order they imply.
+  auto order_of = [&](const std::string& integrator, const std::string& method, long n, int nominal) {
+    const double e1 = l2_diff(wave_run(integrator, method, T, n), ref) / norm;
+    const double e2 = l2_diff(wave_run(integrator, method, T, 2 * n), ref) / norm;
+    const double p = std::log2(e1 / e2);
+    MESSAGE((method.empty() ? integrator : method) << ": order " << p << " (nominal " << nominal << "), errors "
+                                                   << e1 << " at T/" << n << ", " << e2 << " at T/" << 2 * n);
+    return p;
+  };
+  for (const auto& c : kOrderCases) {
+    CAPTURE(c.method);
+    CHECK(std::abs(order_of("arkode", c.method, c.steps, c.order) - c.order) < 0.3);
+  }
+  CHECK(std::abs(order_of("velocity_verlet", "", 20, 2) - 2) < 0.3);
+}
+
+TEST_CASE("arkode: the table list is every ARKODE_ERKTableID of 6.4, and stats report order, stages and RHS per step") {
+  omp_set_num_threads(1);
+  const auto* info = Registry<Integrator>::instance().find("arkode");
+  REQUIRE(info != nullptr);
+  const ParamSpec* method = nullptr;
+  for (const auto& p : info->params)
+    if (p.name == "method") method = &p;
+  REQUIRE(method != nullptr);
+  CHECK(method->choices.size() == std::size(kOrderCases));
+  for (const auto& c : kOrderCases) {
+    CAPTURE(c.method);
+    CHECK(std::find(method->choices.begin(), method->choices.end(), c.method) != method->choices.end());
+    ExperimentConfig cfg = wave_config("arkode", c.method);
+    System S(cfg);
+    set_pulse(S);
+    auto integ = make_integrator(cfg);
+    integ->init(S, 0.0, 0.1e-6);
+    const long stages = integ->stats()["stages"];
+    // When the post-step hook (bond breaking, then after_step) runs, ARKODE has evaluated exactly
+    // the stages of the steps so far: the next step's first stage comes after the hook, so it sees
+    // the bonds the hook broke (no FSAL reuse of a stale last stage, no ERKStepReset needed).
+    S.after_step = [&](long step, double, const double*, const double*) { CHECK(S.rhs_evaluations == stages * step); };
+    integ->advance_to(0.35e-6);  // 3 full steps and one of 0.05 us
+    integ->advance_to(0.5e-6);   // a full step and one of 0.05 us
+    const auto st = integ->stats();
+    CHECK(st["method"] == c.method);
+    CHECK(st["order"] == c.order);
+    CHECK(st["steps"] == 6);
+    CHECK(st["rejected_steps"] == 0);
+    // Every stage of every step, plus f at the final stop (the first stage of a step that never came).
+    CHECK(st["rhs_evaluations"] == stages * 6 + 1);
+    CHECK(st["rhs_evaluations"] == st["rhs_evaluations_arkode"]);
+  }
+}
+
+TEST_CASE("arkode: an unknown table name is an InputError listing the valid ones") {
+  try {
+    load_experiment_text(std::string(kWavePlate) + "integrator = \"arkode\"\n[time.arkode]\nmethod = \"NOPE\"\n", "wave.toml");
+    FAIL("expected an InputError");
+  } catch (const InputError& e) {
+    const std::string msg = e.what();
+    CAPTURE(msg);
+    CHECK(e.key() == "time.arkode.method");
+    CHECK(msg.find("NOPE") != std::string::npos);
+    for (const auto& c : kOrderCases) CHECK(msg.find(c.method) != std::string::npos);
+  }
+}
+
+TEST_CASE("arkode: bad tolerances and an adaptive run of a table without embedding are InputErrors") {
+  const std::string base = std::string(kWavePlate) + "integrator = \"arkode\"\n[time.arkode]\nadaptive = true\n";
+  for (std::string bad : {"rtol = 0.0", "rtol = -1e-6", "rtol = 2.0", "atol = 0.0", "atol = -1e-9",
+                          "velocity_scale_time = -1e-6", "adaptive = 1", "method = 3"}) {
+    CAPTURE(bad);
+    CHECK_THROWS_AS(load_experiment_text(base + bad + "\n", "wave.toml"), InputError);
+  }
+  CHECK_NOTHROW(load_experiment_text(base + "rtol = 1e-8\natol = 1e-14\nvelocity_scale_time = 1e-7\n", "wave.toml"));
+  // Knoth-Wolke has no embedded estimate: fine with a fixed step, refused when adaptive.
+  ExperimentConfig kw = load_experiment_text(base + "method = \"ARKODE_KNOTH_WOLKE_3_3\"\n", "wave.toml");
+  CHECK_THROWS_AS(make_integrator(kw), InputError);
+  ExperimentConfig kw_fixed =
+      load_experiment_text(base + "method = \"ARKODE_KNOTH_WOLKE_3_3\"\n", "wave.toml", {"time.arkode.adaptive=false"});
+  CHECK_NOTHROW(make_integrator(kw_fixed));
+}
+
+TEST_CASE("arkode: fixed-step runs land exactly on stop times that are not multiples of dt") {
+  omp_set_num_threads(1);
+  for (std::string method : {"ARKODE_BOGACKI_SHAMPINE_4_2_3", "ARKODE_DORMAND_PRINCE_7_4_5"}) {
+    CAPTURE(method);
+    ExperimentConfig cfg = wave_config("arkode", method);  // dt = 0.05 us
+    System S(cfg);
+    set_pulse(S);
+    auto integ = make_integrator(cfg);
+    std::vector<double> times;
+    std::vector<double> last_state;
+    S.after_step = [&](long step, double t, const double*, const double*) {
+      CHECK(step == static_cast<long>(times.size()) + 1);
+      times.push_back(t);
+      last_state = S.state;
+    };
+    integ->init(S, 0.0, 0.05e-6);
+    const double t1 = 0.123e-6, t2 = 0.3e-6;
+    integ->advance_to(t1);
+    CHECK(integ->time() == t1);
+    CHECK(integ->steps() == 3);  // 0.05, 0.10, 0.123
+    REQUIRE(times.size() == 3);
+    CHECK(times.back() == t1);
+    CHECK(S.state == last_state);  // the returned state is the accepted one, bit for bit
+    integ->advance_to(t1);         // already there: nothing happens
+    CHECK(integ->steps() == 3);
+    integ->advance_to(t2);
+    CHECK(integ->time() == t2);
+    REQUIRE(times.size() == 7);  // 0.173, 0.223, 0.273, 0.3: the full step is back after a short one
+    CHECK(times[3] - times[2] == doctest::Approx(0.05e-6).epsilon(1e-9));
+    CHECK(times[5] - times[4] == doctest::Approx(0.05e-6).epsilon(1e-9));
+    CHECK(times.back() == t2);
+    CHECK(S.state == last_state);
+  }
+}
+
+TEST_CASE("arkode: an exception thrown by an observer stops ARKODE and reaches the caller") {
+  omp_set_num_threads(1);
+  ExperimentConfig cfg = wave_config("arkode", "ARKODE_DORMAND_PRINCE_7_4_5");
+  System S(cfg);
+  set_pulse(S);
+  auto integ = make_integrator(cfg);
+  S.after_step = [](long step, double t, const double*, const double*) {
+    if (step == 4) throw UnstableError("observer says stop", step, t);
+  };
+  integ->init(S, 0.0, 0.05e-6);
+  try {
+    integ->advance_to(1.0e-6);
+    FAIL("expected an UnstableError");
+  } catch (const UnstableError& e) {
+    CHECK(std::string(e.what()) == "observer says stop");
+    CHECK(e.step() == 4);
+  }
+  CHECK(integ->steps() == 4);
+  CHECK_THROWS_AS(integ->advance_to(2.0e-6), std::logic_error);  // the failed integrator does not go on
+}
+
+// A 20 x 10 mm plate with a 4 mm edge crack, pulled apart by tractions on its top and bottom edges.
+const char* kCrackedPlate = R"(
+[experiment]
+name = "arkode_crack"
+[geometry]
+length = 0.020
+width = 0.010
+thickness = 0.001
+[discretization]
+dx = 0.5e-3
+m = 3
+[material]
+gradient = "homogeneous"
+E = 70.0e9
+rho = 2700.0
+G0 = 500.0
+[model]
+fracture = true
+[[crack]]
+from = [0.010, 0.0]
+to = [0.010, 0.004]
+[[load]]
+kind = "traction"
+edge = "top"
+traction = [0.0, 150.0e6]
+history = [[0.0, 0.0], [0.5e-6, 1.0]]
+[[load]]
+kind = "traction"
+edge = "bottom"
+traction = [0.0, -150.0e6]
+history = [[0.0, 0.0], [0.5e-6, 1.0]]
+[time]
+integrator = "arkode"
+end = 4.0e-6
+dt = 0.04e-6              # the first step; about half the stable estimate
+[time.arkode]
+adaptive = true
+method = "ARKODE_BOGACKI_SHAMPINE_4_2_3"
+rtol = 1e-5
+atol = 1e-10
+)";
+
+TEST_CASE("arkode: an adaptive run completes on a cracked plate under traction and reports its step sizes") {
+  omp_set_num_threads(1);
+  ExperimentConfig cfg = load_experiment_text(kCrackedPlate, "crack.toml");
+  System S(cfg);
+  auto integ = make_integrator(cfg);
+  long observed = 0;
+  S.after_step = [&](long, double, const double*, const double*) { ++observed; };
+  integ->init(S, 0.0, *cfg.time.dt);
+  for (int k = 1; k <= 8; ++k) integ->advance_to(k * 0.5e-6);
+  CHECK(integ->time() == 4.0e-6);
+  const auto st = integ->stats();
+  MESSAGE(st.dump());
+  MESSAGE("broken bonds " << S.broken_directed / 2 << ", stable dt " << S.stable_dt());
+  CHECK(observed == integ->steps());
+  CHECK(st["steps"] == integ->steps());
+  REQUIRE(st.contains("min_step"));
+  REQUIRE(st.contains("median_step"));
+  REQUIRE(st.contains("max_step"));
+  const double lo = st["min_step"], mid = st["median_step"], hi = st["max_step"];
+  CHECK(lo > 0);
+  CHECK(lo <= mid);
+  CHECK(mid <= hi);
+  CHECK(hi <= 4.0e-6);
+  CHECK(st["rhs_evaluations"] == st["rhs_evaluations_arkode"]);
+  CHECK(S.broken_directed > 0);  // bond breaking ran in the post-step hook
+  for (double x : S.state) REQUIRE(std::isfinite(x));
+}
