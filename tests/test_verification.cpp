@@ -295,6 +295,15 @@ TEST_CASE("wave speed: a plane step front travels at sqrt(9E/(8 rho)) (plane str
 // =====================================================================================
 
 TEST_CASE("momentum: sum_i V_i rho_i a_i = 0 with no load (graded plate, cracks, broken bonds, random u)") {
+  // Linear momentum is exact in both precisions (a pair's two forces are one value, negated).
+  // Angular momentum needs each force parallel to its deformed bond: exact to double round-off
+  // in "double"; in "mixed" the direction is float, so each force's moment is off by up to the
+  // float unit round-off 2^-24 = 6e-8 of |x||F|, and the relative sum may be as large as that.
+  std::string precision;
+  double torque_tol = 0;
+  SUBCASE("double") { precision = "double", torque_tol = 1e-13; }
+  SUBCASE("mixed") { precision = "mixed", torque_tol = 6e-8; }
+  CAPTURE(precision);
   Plate p;
   p.length = 0.030;
   p.width = 0.020;
@@ -304,7 +313,8 @@ TEST_CASE("momentum: sum_i V_i rho_i a_i = 0 with no load (graded plate, cracks,
   p.bond = "composite_weighted";
   p.extra =
       "[[crack]]\nfrom = [0.015, 0.0]\nto = [0.015, 0.008]\n"
-      "[[crack]]\nfrom = [0.004, 0.013]\nto = [0.022, 0.017]\n";
+      "[[crack]]\nfrom = [0.004, 0.013]\nto = [0.022, 0.017]\n"
+      "[model.bond_based]\nprecision = \"" + precision + "\"\n";
   System sys(p.config());
   REQUIRE(sys.precrack_bonds > 0);
   BondFamily& B = sys.bonds;
@@ -336,11 +346,11 @@ TEST_CASE("momentum: sum_i V_i rho_i a_i = 0 with no load (graded plate, cracks,
     torque += X * ay - Y * ax;  // central forces along the deformed bond: angular momentum too
     tscale += std::hypot(X, Y) * std::hypot(ax, ay);
   }
-  MESSAGE(fmt::format("momentum: |sum F| / sum |F| = {:.2e}, |sum x x F| / sum |x||F| = {:.2e}",
+  MESSAGE(fmt::format("momentum ({}): |sum F| / sum |F| = {:.2e}, |sum x x F| / sum |x||F| = {:.2e}", precision,
                       std::hypot(fx, fy) / scale, std::abs(torque) / tscale));
   REQUIRE(scale > 0);
   CHECK(std::hypot(fx, fy) <= 1e-13 * scale);
-  CHECK(std::abs(torque) <= 1e-13 * tscale);
+  CHECK(std::abs(torque) <= torque_tol * tscale);
 }
 
 // =====================================================================================
@@ -824,3 +834,46 @@ TEST_CASE("neighbours: cell_list_families equals brute_force_families on random 
   }
 }
 
+TEST_CASE("velocity Verlet: total energy KE + SE within 1e-4 over 10000 steps at half the stable step (smooth free vibration)") {
+  // The issue's literal criterion. Velocity Verlet's plain energy oscillates by ~(w h)^2/4 of each
+  // mode's share (see the test above), so it holds for a vibration whose energy sits in modes that
+  // are slow against the step. A smooth field on a free plate still excites fast edge modes, so
+  // the initial field is low-pass filtered first: 3000 steps of u <- u + tau a(u) (tau = 0.3
+  // stable_dt^2 < 2 / lambda_max) multiply each mode by (1 - tau lambda)^3000, which removes modes
+  // with w h above ~0.03 and keeps the slowest. The slowest mode itself leaves ~(w1 h)^2/4 with
+  // w1 h = pi c h / L ~ 0.3 dx / L: an 80 x 80 mm square measured 1.02e-4 after the filter
+  // (1.46e-4 before), so the plate is a 200 x 20 mm bar in its first axial mode (w1 h ~ 0.0075).
+  SingleThread one;
+  Plate p;
+  p.length = 0.200;
+  p.width = 0.020;
+  p.dx = 1e-3;
+  p.m = 3;
+  p.fracture = false;
+  p.extra = "[model.bond_based]\nprecision = \"double\"\n";  // the integrator's property, not float round-off
+  System sys(p.config());
+  const Points& P = sys.points;
+  const double L = P.nx * P.dx;
+  for (size_t i = 0; i < sys.n(); ++i) sys.u()[2 * i] = 1e-4 * P.dx * std::cos(kPi * P.x[i] / L);
+  const double dts = sys.stable_dt();
+  std::vector<double> a(2 * sys.n());
+  for (int it = 0; it < 3000; ++it) {
+    sys.acceleration(0.0, sys.u(), a.data());
+    for (size_t k = 0; k < 2 * sys.n(); ++k) sys.u()[k] += 0.3 * dts * dts * a[k];
+  }
+  const double h = 0.5 * dts;
+  const long steps = 10000;
+  const double e0 = total_energy(sys);
+  double worst = 0;
+  sys.after_step = [&](long step, double, const double*, const double*) {
+    if (step % 10 == 0) worst = std::max(worst, std::abs(total_energy(sys) - e0) / e0);
+  };
+  auto vv = make_verlet();
+  vv->init(sys, 0.0, h);
+  vv->advance_to(static_cast<double>(steps) * h);
+  sys.after_step = nullptr;
+  CHECK(vv->steps() == steps);
+  MESSAGE(fmt::format("velocity Verlet, 200 x 20 mm bar, filtered first axial mode, h = stable_dt/2, 10000 steps: "
+                      "max |E - E0|/E0 = {:.3e}", worst));
+  CHECK(worst < 1e-4);
+}

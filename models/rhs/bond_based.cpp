@@ -4,9 +4,27 @@
 // set-up; the loops below touch plain arrays only. Each row sums its own bonds in a fixed order,
 // so results do not depend on the thread count. Twin bonds compute bitwise-negated separations,
 // so their stretch tests agree and they break in the same pass.
+//
+// Two precisions ([model.bond_based] precision):
+//   "mixed" (default): per-bond arithmetic in float with a cancellation-free stretch, sums in
+//     double, vectorised (AVX-512 / AVX2, picked at run time; a scalar loop elsewhere), on row
+//     templates that keep the geometry in cache. Design and order: bond_kernels.hpp. Its arrays
+//     are built at the first evaluation after set-up (the System edits rc2 after setup() for
+//     no-fail zones), from BondFamily's kf, rc2 and broken; from then on this plugin keeps both
+//     copies in step when bonds break.
+//   "double": the plain double loops below, the reference.
+// strain_energy_density and stiffness_sum are double in both.
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <limits>
+#include <string>
+#include <unordered_map>
 
+#include "bond_kernels.hpp"
+#include "pdlab/error.hpp"
 #include "pdlab/material.hpp"
 #include "pdlab/micromodulus.hpp"
 #include "pdlab/plugins.hpp"
@@ -15,7 +33,10 @@ namespace pdlab {
 namespace {
 class BondBased final : public RightHandSide {
 public:
+  BondBased(bool mixed, bondk::Isa isa) : mixed_(mixed), kern_(bondk::kernels(isa)) {}
+
   void setup(const SetupContext& ctx) override {
+    prepared_ = false;
     P_ = &ctx.points;
     B_ = &ctx.bonds;
     BondFamily& B = ctx.bonds;
@@ -50,6 +71,10 @@ public:
   }
 
   void acceleration(const double* u, double* a) const override {
+    if (mixed_) {
+      run_mixed(kern_.force, u, a, nullptr, nullptr);
+      return;
+    }
     const BondFamily& B = *B_;
     const double* X = P_->x.data();
     const double* Y = P_->y.data();
@@ -77,6 +102,7 @@ public:
   }
 
   size_t break_bonds(const double* u, const std::vector<uint8_t>& near_tip, bool* tip_break) override {
+    if (mixed_) return run_mixed(kern_.brk, u, nullptr, near_tip.data(), tip_break);
     BondFamily& B = *B_;
     const double* X = P_->x.data();
     const double* Y = P_->y.data();
@@ -106,6 +132,7 @@ public:
   // and carries no force in this evaluation, exactly as break_bonds then acceleration.
   size_t break_and_accelerate(const double* u, double* a, const std::vector<uint8_t>& near_tip,
                               bool* tip_break) override {
+    if (mixed_) return run_mixed(kern_.fused, u, a, near_tip.data(), tip_break);
     BondFamily& B = *B_;
     const double* X = P_->x.data();
     const double* Y = P_->y.data();
@@ -172,15 +199,179 @@ public:
   }
 
 private:
+  // One mixed-precision pass over all rows: the float copy of u - u_c, with u_c the displacement
+  // of the point nearest the centroid (any common shift leaves eta unchanged; this one keeps the
+  // float copy's rounding at the scale of the deformation, not of a rigid drift), then each
+  // thread's contiguous range of work units, of about equal cost.
+  size_t run_mixed(bondk::UnitsFn fn, const double* u, double* a, const uint8_t* near_tip, bool* tip_break) const {
+    prepare();
+    R_.near_tip = near_tip;
+    const long n = static_cast<long>(P_->n);
+    float* ux = ux_.data();
+    float* uy = uy_.data();
+    const double cx = n > 0 ? u[2 * centre_] : 0.0, cy = n > 0 ? u[2 * centre_ + 1] : 0.0;
+    size_t count = 0;
+    int tip = 0;
+#pragma omp parallel reduction(+ : count) reduction(| : tip)
+    {
+#pragma omp for schedule(static)
+      for (long i = 0; i < n; ++i) {
+        ux[i] = static_cast<float>(u[2 * i] - cx);
+        uy[i] = static_cast<float>(u[2 * i + 1] - cy);
+      }
+      const uint64_t nt = static_cast<uint64_t>(omp_get_num_threads()), t = static_cast<uint64_t>(omp_get_thread_num());
+      const uint64_t total = cost_.back();
+      const auto first = [&](uint64_t c) {  // the first unit that starts at or after cost c
+        return static_cast<uint32_t>(std::lower_bound(cost_.begin(), cost_.end(), c) - cost_.begin());
+      };
+      count += fn(R_, first(total * t / nt), first(total * (t + 1) / nt), a, &tip);
+    }
+    if (tip_break) *tip_break = tip != 0;
+    return count;
+  }
+
+  // The mixed-precision arrays (bond_kernels.hpp), from the BondFamily as it stands now.
+  void prepare() const {
+    if (prepared_) return;
+    const BondFamily& B = *B_;
+    const Points& P = *P_;
+    const uint32_t n = static_cast<uint32_t>(P.n);
+    constexpr uint32_t L = bondk::kLanes;
+    const auto padded = [](uint32_t m) { return (m + L - 1) / L * L; };
+    // Row templates, deduplicated by their bytes.
+    std::unordered_map<std::string, uint32_t> seen;
+    std::vector<uint32_t> tid(n), tstart;
+    std::string key;
+    dj_.clear(), xx_.clear(), xy_.clear(), len_.clear(), len2_.clear();
+    for (uint32_t i = 0; i < n; ++i) {
+      key.clear();
+      for (uint32_t k = B.offset[i]; k < B.offset[i + 1]; ++k) {
+        const uint32_t j = B.nbr[k];
+        const int32_t dj = static_cast<int32_t>(static_cast<int64_t>(j) - static_cast<int64_t>(i));
+        const float e[4] = {static_cast<float>(P.x[j] - P.x[i]), static_cast<float>(P.y[j] - P.y[i]),
+                            static_cast<float>(B.len[k]), static_cast<float>(B.len[k] * B.len[k])};
+        key.append(reinterpret_cast<const char*>(&dj), sizeof dj);
+        key.append(reinterpret_cast<const char*>(e), sizeof e);
+      }
+      const auto [it, fresh] = seen.try_emplace(key, static_cast<uint32_t>(tstart.size()));
+      if (fresh) {
+        tstart.push_back(static_cast<uint32_t>(dj_.size()));
+        const uint32_t nk = B.offset[i + 1] - B.offset[i];
+        for (uint32_t b = 0; b < padded(nk); ++b) {
+          int32_t dj = 0;
+          float e[4] = {1.0f, 0.0f, 1.0f, 1.0f};  // inert padding: eta = 0, so d = 0 and f = 0
+          if (b < nk) {
+            std::memcpy(&dj, key.data() + 20 * b, 4);
+            std::memcpy(e, key.data() + 20 * b + 4, 16);
+          }
+          dj_.push_back(dj), xx_.push_back(e[0]), xy_.push_back(e[1]), len_.push_back(e[2]), len2_.push_back(e[3]);
+        }
+      }
+      tid[i] = it->second;
+    }
+    // Work units: runs of consecutive rows with one template, cut into groups of up to kLanes
+    // rows; runs (or remainders) shorter than kMinGroup go row by row.
+    units_.clear();
+    cost_.assign(1, 0);
+    uint32_t pk = 0;
+    for (uint32_t i = 0; i < n;) {
+      uint32_t e = i + 1;
+      while (e < n && tid[e] == tid[i]) ++e;
+      const uint32_t nb = B.offset[i + 1] - B.offset[i];
+      for (uint32_t s = i; s < e;) {
+        const uint32_t m = std::min(L, e - s);
+        if (m >= bondk::kMinGroup) {
+          units_.push_back({s, m, nb, tstart[tid[i]], pk});
+          pk += L * nb;
+          cost_.push_back(cost_.back() + L * nb);
+        } else {
+          for (uint32_t r = s; r < s + m; ++r) {
+            units_.push_back({r, 0, nb, tstart[tid[i]], pk});
+            pk += padded(nb);
+            cost_.push_back(cost_.back() + 2 * padded(nb));  // gathers: about twice a group's cost
+          }
+        }
+        s += m;
+      }
+      i = e;
+    }
+    kf_.assign(pk + L, 0.0f);
+    thr_.assign(pk + L, std::numeric_limits<float>::infinity());
+    const auto fill = [&](uint32_t i, uint32_t k, uint32_t p) {
+      if (B.broken[k]) return;
+      const uint32_t j = B.nbr[k];
+      const double ex = P.x[j] - P.x[i], ey = P.y[j] - P.y[i];
+      kf_[p] = static_cast<float>(B.kf[k]);
+      thr_[p] = static_cast<float>(B.rc2[k] - (ex * ex + ey * ey));  // +inf stays +inf
+    };
+    for (const bondk::Unit& U : units_)
+      for (uint32_t t = 0; t < U.nb; ++t) {
+        if (U.nrows == 0) fill(U.row0, B.offset[U.row0] + t, U.pbase + t);
+        for (uint32_t l = 0; l < U.nrows; ++l) fill(U.row0 + l, B.offset[U.row0 + l] + t, U.pbase + L * t + l);
+      }
+    double mx = 0, my = 0;
+    for (uint32_t i = 0; i < n; ++i) mx += P.x[i], my += P.y[i];
+    mx /= std::max(1u, n), my /= std::max(1u, n);
+    centre_ = 0;
+    for (uint32_t i = 1; i < n; ++i)
+      if (std::hypot(P.x[i] - mx, P.y[i] - my) < std::hypot(P.x[centre_] - mx, P.y[centre_] - my)) centre_ = i;
+    ux_.assign(n + L, 0.0f);
+    uy_.assign(n + L, 0.0f);
+    R_ = {};
+    R_.off = B.offset.data();
+    R_.units = units_.data();
+    R_.dj = dj_.data(), R_.xx = xx_.data(), R_.xy = xy_.data(), R_.len = len_.data(), R_.len2 = len2_.data();
+    R_.kf = kf_.data(), R_.thr = thr_.data();
+    R_.ux = ux_.data(), R_.uy = uy_.data();
+    R_.inv_rho = inv_rho_.data();
+    R_.broken = B_->broken.data();
+    R_.kf_double = B_->kf.data();
+    prepared_ = true;
+  }
+
   const Points* P_ = nullptr;
   BondFamily* B_ = nullptr;
   std::vector<double> inv_rho_;
+  bool mixed_;
+  bondk::Kernels kern_;
+  // Mixed precision (built by prepare(), at the first evaluation):
+  mutable bool prepared_ = false;
+  mutable uint32_t centre_ = 0;  // the point whose displacement the float copy is taken relative to
+  mutable std::vector<bondk::Unit> units_;
+  mutable std::vector<uint64_t> cost_;  // cost of the units before each one (for the thread split)
+  mutable bondk::avec<int32_t> dj_;
+  mutable bondk::avec<float> xx_, xy_, len_, len2_, kf_, thr_, ux_, uy_;
+  mutable bondk::Rows R_;
 };
+
+std::unique_ptr<RightHandSide> make_bond_based(const ParamValues& p) {
+  const bool mixed = p.string("precision") == "mixed";
+  const std::string& simd = p.string("simd");
+  bondk::Isa isa = bondk::best_isa();
+  if (simd != "auto") {
+    isa = simd == "avx512" ? bondk::Isa::Avx512 : simd == "avx2" ? bondk::Isa::Avx2 : bondk::Isa::Scalar;
+    if (!bondk::isa_supported(isa))
+      throw InputError("", 0, "model.bond_based.simd",
+                       std::string("this CPU lacks ") + bondk::isa_name(isa) + ": use auto, or a narrower one");
+  }
+  return std::make_unique<BondBased>(mixed, isa);
+}
 }  // namespace
 
 void register_bond_based_rhs() {
+  using K = ParamSpec::Kind;
+  std::vector<ParamSpec> params = {
+      {"precision", K::String, "mixed", "",
+       "bond arithmetic: mixed (float per bond with a cancellation-free stretch, sums in double; "
+       "vectorised) or double (the plain double loops)",
+       std::nullopt, std::nullopt, {"mixed", "double"}},
+      {"simd", K::String, "auto", "",
+       "instruction set of the mixed loops: auto (the widest this CPU has), avx512, avx2 or scalar; "
+       "all give bitwise-identical results",
+       std::nullopt, std::nullopt, {"auto", "avx512", "avx2", "scalar"}},
+  };
   Registry<RightHandSide>::instance().add({"bond_based", "bond-based PD, pairwise force c s y/|y|, critical-stretch breaking",
-                                           "Silling 2000; Silling & Askari 2005", {},
-                                           [](const ParamValues&) { return std::make_unique<BondBased>(); }});
+                                           "Silling 2000; Silling & Askari 2005", std::move(params),
+                                           make_bond_based});
 }
 }  // namespace pdlab

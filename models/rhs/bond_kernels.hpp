@@ -1,0 +1,103 @@
+// The mixed-precision bond loops of the bond-based right-hand side (bond_based.cpp builds the
+// arrays, bond_kernels.cpp holds one loop per instruction set, picked once at run time).
+//
+// Layout. Each row i (point i's family, in BondFamily's CSR order) refers to a row template: the
+// per-bond geometry that does not change during a run (neighbour offset dj = j - i, xi = X_j - X_i
+// in float, |xi| and |xi|^2 in float). Rows with bitwise-identical geometry share one template: on
+// a regular grid, every point of a grid line away from the side edges has the same one, so the
+// geometry stays in L1 and the only per-bond streams are the float force constant kf and the float
+// break threshold thr (4 bytes each). The rows are cut into work units, in row order:
+//  - a group: up to kLanes consecutive rows with the same template (at least kMinGroup). Lane l
+//    is row row0 + l, and bond t of every lane has neighbour row0 + l + dj_t: the neighbours'
+//    displacements are one contiguous load, no gather. kf and thr are stored [t][lane].
+//  - a single row (side edges, corners, the rest of a run): lane b mod kLanes is its bond b,
+//    neighbours gathered; kf and thr are stored in CSR order, padded to a multiple of kLanes.
+// Padding lanes are inert (kf = 0, thr = +inf; in templates dj = 0, xi = (1, 0), |xi| = 1).
+//
+// Arithmetic, per bond, in float (ux, uy: a float copy of u - u_c, made once per evaluation, u_c
+// the displacement of one fixed point near the centroid: a common shift leaves eta unchanged):
+//   eta = u_j - u_i,  e = xi + eta (the deformed bond),
+//   d = |e|^2 - |xi|^2 = eta . (e + xi)  (= 2 xi.eta + eta.eta, no cancellation),
+//   breaks when d > thr = rc2 - |xi|^2 (thr from the double constants),
+//   r^2 = |xi|^2 + d,  f = kf * (d / (r^2 + |xi| r))  (= kf (r - |xi|) / r, no cancellation),
+//   force f e, converted exactly to double and summed in double.
+// Twin bonds see xi and eta negated bitwise, so d, r and f are bitwise identical and the forces
+// exactly opposite: twins break in the same pass and momentum balances to double rounding.
+//
+// Order. Every instruction set evaluates the same IEEE operations (no approximate reciprocals,
+// the one fused multiply-add written out, -ffp-contract=off) and sums each row in the same order:
+// a group's row in bond order; a single row per lane (bond b to lane b mod kLanes, in bond order),
+// then the lanes by the fixed tree of reduce16. Which rows form groups depends on the geometry
+// only. The scalar, AVX2 and AVX-512 loops thus give bitwise-identical results, on any number of
+// threads.
+#pragma once
+#include <cstddef>
+#include <cstdint>
+#include <new>
+#include <vector>
+
+namespace pdlab::bondk {
+
+inline constexpr uint32_t kLanes = 16;
+inline constexpr uint32_t kMinGroup = 4;  // shorter runs of a template go row by row
+
+// 64-byte aligned storage for the arrays the loops read in vectors.
+template <class T>
+struct Aligned64 {
+  using value_type = T;
+  Aligned64() = default;
+  template <class U>
+  Aligned64(const Aligned64<U>&) {}
+  T* allocate(size_t n) { return static_cast<T*>(::operator new(n * sizeof(T), std::align_val_t(64))); }
+  void deallocate(T* p, size_t) { ::operator delete(p, std::align_val_t(64)); }
+  template <class U>
+  bool operator==(const Aligned64<U>&) const { return true; }
+};
+template <class T>
+using avec = std::vector<T, Aligned64<T>>;
+
+struct Unit {
+  uint32_t row0;   // first row
+  uint32_t nrows;  // rows in a group (1..kLanes); 0 marks a single row
+  uint32_t nb;     // bonds per row
+  uint32_t tpl;    // the template's first entry in the pool
+  uint32_t pbase;  // the unit's first entry in kf and thr
+};
+
+struct Rows {
+  const uint32_t* off = nullptr;  // CSR row starts (BondFamily::offset), n + 1
+  const Unit* units = nullptr;
+  // The template pool, each template padded to a multiple of kLanes:
+  const int32_t* dj = nullptr;
+  const float* xx = nullptr;
+  const float* xy = nullptr;
+  const float* len = nullptr;
+  const float* len2 = nullptr;
+  // Per bond, in unit order (see above):
+  float* kf = nullptr;   // c beta V_j / |xi| [N/m^4]; 0 once broken
+  float* thr = nullptr;  // rc2 - |xi|^2 [m^2]; +inf once broken or where the bond never breaks
+  // Per point (kLanes of zero slack at the end): u - u_c in float; 1 / rho.
+  const float* ux = nullptr;
+  const float* uy = nullptr;
+  const double* inv_rho = nullptr;
+  // Written when a bond breaks (the BondFamily's own arrays) and read then:
+  uint8_t* broken = nullptr;
+  double* kf_double = nullptr;
+  const uint8_t* near_tip = nullptr;
+};
+
+// Units [u0, u1). Force: a[2i], a[2i+1] = sum_j f e / rho_i for their rows; Break: bonds with
+// d > thr break (kf = 0, thr = inf, broken = 1, kf_double = 0), and with Force they carry no force
+// in this pass. Returns the number of directed bonds broken; sets *tip when a near-tip row lost one.
+using UnitsFn = size_t (*)(const Rows& R, uint32_t u0, uint32_t u1, double* a, int* tip);
+
+enum class Isa { Scalar, Avx2, Avx512 };
+struct Kernels {
+  UnitsFn force = nullptr, brk = nullptr, fused = nullptr;
+};
+bool isa_supported(Isa isa);
+Isa best_isa();
+const char* isa_name(Isa isa);
+Kernels kernels(Isa isa);
+
+}  // namespace pdlab::bondk
