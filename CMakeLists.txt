@@ -24,25 +24,54 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 
 add_compile_options(-Wall -Wextra)
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
 
-# --- the core library: framework (engine, config, output) + built-in plugins (models) ---
+# --- the core library, libpdlab.so: framework (engine, config, output) + built-in plugins (models).
+# Shared, so that the pdlab executable, the tests and every plugin loaded at run time with
+# --plugin (plugin_loader.hpp) link one copy and share its plugin registries.
 file(GLOB PDLAB_FRAMEWORK_SOURCES CONFIGURE_DEPENDS framework/src/*.cpp)
 file(GLOB_RECURSE PDLAB_MODEL_SOURCES CONFIGURE_DEPENDS models/*.cpp)
-add_library(pdlab_core STATIC ${PDLAB_FRAMEWORK_SOURCES} ${PDLAB_MODEL_SOURCES})
+add_library(pdlab_core SHARED ${PDLAB_FRAMEWORK_SOURCES} ${PDLAB_MODEL_SOURCES})
+add_library(pdlab::pdlab ALIAS pdlab_core)
+set_target_properties(pdlab_core PROPERTIES OUTPUT_NAME pdlab EXPORT_NAME pdlab)
+# The mixed-precision bond loops round alike on every instruction set: no implicit FMA contraction.
+set_source_files_properties(models/rhs/bond_kernels.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 target_include_directories(pdlab_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/framework/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/models)
+target_compile_features(pdlab_core PUBLIC cxx_std_20)
 target_compile_definitions(pdlab_core PUBLIC
   PDLAB_VERSION="${PROJECT_VERSION}"
-  PDLAB_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  $<BUILD_INTERFACE:PDLAB_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}">)
 target_link_libraries(pdlab_core PUBLIC
   tomlplusplus::tomlplusplus fmt::fmt nlohmann_json::nlohmann_json
   OpenMP::OpenMP_CXX Eigen3::Eigen
-  PRIVATE SUNDIALS::arkode SUNDIALS::nvecserial hdf5::hdf5)
+  PRIVATE SUNDIALS::arkode SUNDIALS::nvecserial hdf5::hdf5 ${CMAKE_DL_LIBS})
 
 # --- the command line ---
 add_executable(pdlab tools/pdlab/main.cpp)
 target_link_libraries(pdlab PRIVATE pdlab_core CLI11::CLI11)
+# The installed binary finds libpdlab.so relative to itself (the build tree's RPATH is automatic).
+file(RELATIVE_PATH PDLAB_BIN_TO_LIB "/${CMAKE_INSTALL_BINDIR}" "/${CMAKE_INSTALL_LIBDIR}")
+set_target_properties(pdlab PROPERTIES INSTALL_RPATH "$ORIGIN/${PDLAB_BIN_TO_LIB}")
+
+# --- the package: cmake --install BUILD --prefix DIR, then find_package(pdlab) and pdlab::pdlab
+# in a plugin's own project (docs/plugins.md, examples/out_of_tree_plugin/).
+install(TARGETS pdlab_core EXPORT pdlabTargets
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS pdlab RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY framework/include/pdlab DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.hpp")
+set(PDLAB_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/pdlab)
+install(EXPORT pdlabTargets NAMESPACE pdlab:: DESTINATION ${PDLAB_CMAKE_DIR})
+configure_package_config_file(cmake/pdlabConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/pdlabConfig.cmake
+                              INSTALL_DESTINATION ${PDLAB_CMAKE_DIR} PATH_VARS CMAKE_INSTALL_INCLUDEDIR)
+# A plugin must be built against exactly this version: the loader refuses any other.
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/pdlabConfigVersion.cmake
+                                 COMPATIBILITY ExactVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/pdlabConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/pdlabConfigVersion.cmake
+        DESTINATION ${PDLAB_CMAKE_DIR})
 
 if(PDLAB_BUILD_TESTS)
   enable_testing()

@@ -19,8 +19,9 @@ struct ParamSpec {
   std::optional<std::string> default_value;  // as written in TOML; empty = required
   std::string unit;                          // SI unit, "1" for dimensionless, "" for none
   std::string doc;
-  std::optional<double> min, max;            // inclusive range for numbers
+  std::optional<double> min, max;            // range for numbers, inclusive unless min_exclusive
   std::vector<std::string> choices;          // allowed strings (empty = any)
+  bool min_exclusive = false;                // true: values must exceed min (e.g. an exponent > 0)
 };
 
 const char* kind_name(ParamSpec::Kind k);

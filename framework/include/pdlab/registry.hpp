@@ -1,6 +1,7 @@
 // One registration mechanism for every plugin family, by name. Registration is explicit:
 // models/plugins.def lists every built-in plugin once, and register_builtin_plugins() calls them
 // (static self-registration from a static library is dropped by the linker; ../shared/style.md).
+// Plugins loaded at run time (plugin_loader.hpp) call the same explicit registration.
 #pragma once
 #include <functional>
 #include <map>
@@ -25,14 +26,13 @@ struct PluginInfo {
 template <class Base>
 class Registry {
 public:
-  static Registry& instance() {
-    static Registry r;
-    return r;
-  }
-  void add(PluginInfo<Base> info) {
-    const std::string name = info.name;
-    entries_[name] = std::move(info);
-  }
+  // One registry per family for the whole process: defined once, in libpdlab.so (registry.cpp),
+  // so the pdlab executable, the tests and every loaded plugin share it. (An inline static here
+  // would give a plugin built with hidden visibility a private copy that nobody reads.)
+  static Registry& instance();
+  // A name is registered once: a second plugin with the same name in the same family is refused
+  // (std::invalid_argument) rather than silently replacing the first.
+  void add(PluginInfo<Base> info);
   bool contains(const std::string& name) const { return entries_.count(name) != 0; }
   const PluginInfo<Base>* find(const std::string& name) const {
     auto it = entries_.find(name);
