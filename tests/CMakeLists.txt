@@ -9,8 +9,12 @@ function(pdlab_test name label)
                                              PDLAB_EXE="$<TARGET_FILE:pdlab>")
   add_dependencies(${name} pdlab)
   add_test(NAME ${name} COMMAND ${name})
-  set_tests_properties(${name} PROPERTIES LABELS ${label})
+  # Idle OpenMP threads sleep instead of spinning: with ctest -j2 on two cores, spinning barriers
+  # of one test steal the other's core and slow both many times over.
+  set_tests_properties(${name} PROPERTIES LABELS ${label} ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
 endfunction()
 
 pdlab_test(test_verification verification test_verification.cpp)
 pdlab_test(test_config config test_config.cpp)
+pdlab_test(test_arkode verification test_arkode.cpp)
+

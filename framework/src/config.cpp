@@ -342,7 +342,7 @@ static ExperimentConfig build(const toml::table& root, const std::string& file) 
     if (c.time.dt && c.time.safety) s.fail("safety", "conflicts with dt: give one of dt or safety");
     if (!c.time.dt && !c.time.safety) s.fail("dt", "missing: give one of dt (s) or safety (fraction of the stable step)");
     if (c.time.dt && *c.time.dt > c.time.end) s.fail("dt", fmt::format("expected dt <= end ({} s), got {}", c.time.end, *c.time.dt));
-    if (c.time.end / (c.time.dt ? *c.time.dt : 1e-300) > 1e9) s.fail("dt", "more than 1e9 steps: dt is too small for this end time");
+    if (c.time.dt && c.time.end / *c.time.dt > 1e9) s.fail("dt", "more than 1e9 steps: dt is too small for this end time");
     c.time.allow_unstable = s.boolean("allow_unstable", false);
     c.time.energy_bound = s.positive("energy_bound", 10.0, "a positive multiple of the work done by loads");
     s.finish();

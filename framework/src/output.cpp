@@ -66,9 +66,10 @@ static void write_attr(hid_t loc, const char* name, hid_t type, T value) {
   check(s, "write attribute");
 }
 
-FieldWriter::FieldWriter(const std::string& dir, const Points& P) : dir_(dir), n_(P.n) {
+FieldWriter::FieldWriter(const std::string& dir, const Points& P, const std::string& stem)
+    : dir_(dir), stem_(stem), n_(P.n) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors are reported by us, once
-  const std::string path = dir + "/fields.h5";
+  const std::string path = dir + "/" + stem + ".h5";
   hid_t f = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
   if (f < 0) throw std::runtime_error(fmt::format("cannot create {}", path));
   file_ = f;
@@ -122,20 +123,20 @@ void FieldWriter::write_xdmf() const {
     x += fmt::format("    <Time Value=\"{:.9e}\"/>\n", s.t);
     x += fmt::format("    <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"{}\" NodesPerElement=\"1\"/>\n", n_);
     x += "    <Geometry GeometryType=\"XY\">\n";
-    x += fmt::format("     <DataItem Dimensions=\"{} 2\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">fields.h5:/coordinates</DataItem>\n", n_);
+    x += fmt::format("     <DataItem Dimensions=\"{} 2\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">{}.h5:/coordinates</DataItem>\n", n_, stem_);
     x += "    </Geometry>\n";
     for (const auto& [name, comps] : s.fields) {
       x += fmt::format("    <Attribute Name=\"{}\" AttributeType=\"{}\" Center=\"Node\">\n", name,
                        comps == 1 ? "Scalar" : "Matrix");
       // 2-component data is declared a Matrix: XDMF Vectors are 3-component.
-      x += fmt::format("     <DataItem Dimensions=\"{}{}\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">fields.h5:/{}/{}</DataItem>\n",
-                       n_, comps == 1 ? "" : fmt::format(" {}", comps), s.group, name);
+      x += fmt::format("     <DataItem Dimensions=\"{}{}\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">{}.h5:/{}/{}</DataItem>\n",
+                       n_, comps == 1 ? "" : fmt::format(" {}", comps), stem_, s.group, name);
       x += "    </Attribute>\n";
     }
     x += "   </Grid>\n";
   }
   x += "  </Grid>\n </Domain>\n</Xdmf>\n";
-  write_file_atomic(dir_ + "/fields.xmf", x);
+  write_file_atomic(dir_ + "/" + stem_ + ".xmf", x);
 }
 
 }  // namespace pdlab

@@ -2,6 +2,7 @@
 // stop time (history samples, snapshots, end), and writes summary.json, history.csv, fields.h5/.xmf.
 #include "pdlab/simulation.hpp"
 
+#include <csignal>
 #include <unistd.h>
 
 #include <algorithm>
@@ -27,6 +28,31 @@ namespace pdlab {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+// SIGINT/SIGTERM set this; the step loop sees it after the step in progress and stops cleanly.
+volatile std::sig_atomic_t g_stop_signal = 0;
+extern "C" void on_stop_signal(int sig) { g_stop_signal = sig; }
+
+struct Interrupted {
+  int signal;
+};
+
+// Installs the handlers for the duration of a run and puts the old ones back.
+struct SignalGuard {
+  struct sigaction old_int {}, old_term {};
+  SignalGuard() {
+    g_stop_signal = 0;
+    struct sigaction sa {};
+    sa.sa_handler = on_stop_signal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, &old_int);
+    sigaction(SIGTERM, &sa, &old_term);
+  }
+  ~SignalGuard() {
+    sigaction(SIGINT, &old_int, nullptr);
+    sigaction(SIGTERM, &old_term, nullptr);
+  }
+};
 
 struct Probe {
   ProbeSpec spec;
@@ -109,6 +135,7 @@ nlohmann::json json_or_null(const std::optional<double>& v) { return v ? nlohman
 
 RunResult run_experiment(const ExperimentConfig& cfg, const RunOptions& opt) {
   RunResult result;
+  SignalGuard signals;
   const auto t_setup0 = Clock::now();
   System S(cfg);  // throws InputError before anything is written
   const double stable = S.stable_dt();
@@ -139,7 +166,15 @@ RunResult run_experiment(const ExperimentConfig& cfg, const RunOptions& opt) {
 
   // --- output folder: created only now that the input is known to be good ---
   fs::create_directories(opt.out_dir);
-  for (const char* stale : {"fields.h5", "fields.xmf", "history.csv", "summary.json"}) fs::remove(fs::path(opt.out_dir) / stale);
+  // Files of an earlier run in the same folder would pass for this run's: remove every kind we write.
+  for (const char* stale : {"fields.h5", "fields.xmf", "history.csv", "summary.json", "last_good.h5", "last_good.xmf"})
+    fs::remove(fs::path(opt.out_dir) / stale);
+  for (const auto& e : fs::directory_iterator(opt.out_dir)) {
+    const std::string f = e.path().filename().string();
+    if (e.path().extension() == ".png" &&
+        (f.starts_with("damage_t") || f.starts_with("strain_energy_density_t") || f == "crack_history.png"))
+      fs::remove(e.path());
+  }
   std::optional<FieldWriter> fields;
   if (!cfg.output.snapshots.empty() && !cfg.output.fields.empty()) fields.emplace(opt.out_dir, S.points);
   std::ofstream hist(fs::path(opt.out_dir) / "history.csv");
@@ -165,6 +200,7 @@ RunResult run_experiment(const ExperimentConfig& cfg, const RunOptions& opt) {
     last_power = p, last_t = t;
     for (auto& pr : probes)
       if (!pr.arrival && std::hypot(v[2 * pr.index], v[2 * pr.index + 1]) > pr.spec.threshold) pr.arrival = t;
+    if (g_stop_signal) throw Interrupted{static_cast<int>(g_stop_signal)};
     int bad = 0;
     const double* y = S.state.data();
 #pragma omp parallel for schedule(static) reduction(| : bad)
@@ -205,6 +241,10 @@ RunResult run_experiment(const ExperimentConfig& cfg, const RunOptions& opt) {
     if (uniq.empty() || t - uniq.back() > 1e-9 * dt) uniq.push_back(t);
 
   std::vector<double> D, W, buf;
+  // The last state that passed the fault checks (at a history sample), for last_good.h5.
+  std::vector<double> good_state = S.state;
+  double good_t = t0;
+  long good_step = 0;
   const double e_floor_ref = S.kinetic_energy() + S.strain_energy();
   size_t snap_next = 0;
   std::string status = "completed", message;
@@ -223,6 +263,9 @@ RunResult run_experiment(const ExperimentConfig& cfg, const RunOptions& opt) {
         throw UnstableError(fmt::format("total energy {:.4g} J exceeds {} x the work done by loads ({:.4g} J) at t = {:.6g} s; "
                                         "likely cause: dt = {:.4g} s is above the stable step (estimate {:.4g} s)",
                                         K + U, cfg.time.energy_bound, work, t, dt, stable), integ->steps(), t);
+      good_state = S.state;
+      good_t = t;
+      good_step = integ->steps();
       const CrackTrack* main = nullptr;
       for (const auto& tr : tracks)
         if (!main || tr.length > main->length) main = &tr;
@@ -272,6 +315,27 @@ RunResult run_experiment(const ExperimentConfig& cfg, const RunOptions& opt) {
     status = "unstable";
     message = e.what();
     result.exit_code = kExitUnstable;
+    // The last good state, for inspection; the files already written hold good data only.
+    try {
+      FieldWriter lg(opt.out_dir, S.points, "last_good");
+      std::vector<double> Dg;
+      S.damage(Dg);
+      lg.write_snapshot(good_t, {{"displacement", 2, good_state.data()},
+                                 {"velocity", 2, good_state.data() + 2 * S.n()},
+                                 {"damage", 1, Dg.data()}});
+      message += fmt::format(" (last good state: t = {:.6g} s, step {}, in last_good.h5)", good_t, good_step);
+    } catch (const std::exception& w) {
+      message += fmt::format(" (last_good.h5 could not be written: {})", w.what());
+    }
+  } catch (const Interrupted& i) {
+    status = "interrupted";
+    message = fmt::format("stopped by signal {} at t = {:.6g} s, step {}", i.signal == SIGINT ? "SIGINT" : "SIGTERM",
+                          integ->time(), integ->steps());
+    result.exit_code = kExitInterrupted;
+  } catch (const std::exception& e) {
+    status = "failed";
+    message = e.what();
+    result.exit_code = kExitFailure;
   }
   if (!tty || opt.quiet) {
   } else {

@@ -16,6 +16,7 @@
 #include "pdlab/config.hpp"
 #include "pdlab/error.hpp"
 #include "pdlab/integrator.hpp"
+#include "pdlab/plugin_loader.hpp"
 #include "pdlab/plugins.hpp"
 #include "pdlab/simulation.hpp"
 #include "pdlab/study.hpp"
@@ -48,9 +49,14 @@ bool describe_in(const std::string& name) {
     fmt::print("  parameters: none\n");
   } else {
     fmt::print("  parameters (in the table [<section>.{}]):\n", info->name);
-    for (const auto& p : info->params)
-      fmt::print("    {:<16} {:<8} default {:<10} unit {:<8} {}\n", p.name, kind_name(p.kind),
+    for (const auto& p : info->params) {
+      fmt::print("    {:<20} {:<8} default {:<10} unit {:<8} {}\n", p.name, kind_name(p.kind),
                  p.default_value ? *p.default_value : "(required)", p.unit.empty() ? "-" : p.unit, p.doc);
+      if (p.min || p.max)
+        fmt::print("    {:<20} range {}{}, {}]\n", "", p.min_exclusive ? "(" : "[", p.min ? fmt::format("{}", *p.min) : "-inf",
+                   p.max ? fmt::format("{}", *p.max) : "inf");
+      if (!p.choices.empty()) fmt::print("    {:<20} one of: {}\n", "", fmt::join(p.choices, ", "));
+    }
   }
   return true;
 }
@@ -108,6 +114,10 @@ int main(int argc, char** argv) {
   validate->allow_extras();
   auto* reproduce = app.add_subcommand("reproduce", "run every registered study and write report/index.md");
   reproduce->allow_extras();
+  std::string study_name;
+  auto* study = app.add_subcommand("study", "numerical studies: stability (largest stable step per integrator)");
+  study->add_option("name", study_name, "which study: stability")->required()->check(CLI::IsMember({"stability"}));
+  study->allow_extras();
   int bench_reps = 5;
   auto* bench = app.add_subcommand("bench", "benchmark the right-hand side (bond updates per second, median of repetitions)");
   bench->add_option("-r,--repetitions", bench_reps, "repetitions (the median is reported)");
@@ -115,6 +125,11 @@ int main(int argc, char** argv) {
   std::string describe_name;
   auto* describe = app.add_subcommand("describe", "print a plugin's parameter schema");
   describe->add_option("plugin", describe_name, "plugin name")->required();
+  // Plugin libraries from outside the tree, loaded before the file is read (docs/plugins.md).
+  std::vector<std::string> plugin_files;
+  for (auto* sc : {run, check, list, describe})
+    sc->add_option("--plugin", plugin_files, "load a plugin library (.so, or a folder of them) first; repeatable; "
+                                             "also PDLAB_PLUGIN_PATH (':'-separated)");
 
   try {
     app.parse(argc, argv);
@@ -125,6 +140,7 @@ int main(int argc, char** argv) {
   if (threads > 0) omp_set_num_threads(threads);
 
   try {
+    load_plugins(plugin_files);
     if (*run && is_study_file(file)) {
       const StudySpec st = load_study(file, sets);
       StudyRunOptions so;
@@ -152,8 +168,8 @@ int main(int argc, char** argv) {
       opt.quiet = quiet;
       const RunResult r = run_experiment(cfg, opt);
       const auto& s = r.summary;
-      if (r.exit_code == kExitUnstable) {
-        fmt::print(stderr, "pdlab: unstable: {}\n", s.value("message", std::string()));
+      if (r.exit_code != kExitOk) {
+        fmt::print(stderr, "pdlab: {}: {}\n", s.value("status", std::string("failed")), s.value("message", std::string()));
         return r.exit_code;
       }
       if (cfg.output.plots && !no_plots) print_plot(opt.out_dir, quiet);
@@ -206,12 +222,12 @@ int main(int argc, char** argv) {
       if (cfg.time.dt && dt > stable && !cfg.time.allow_unstable) return kExitInput;
       return kExitOk;
     }
-    if (*validate || *reproduce) {
-      const char* script = *validate ? "validate.py" : "reproduce.py";
+    if (*validate || *reproduce || *study) {
+      const std::string script = *validate ? "validate.py" : *reproduce ? "reproduce.py" : "study_" + study_name + ".py";
       const fs::path path = fs::path(source_dir()) / "tools" / script;
       const std::string py = fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
       std::string cmd = fmt::format("{} '{}' --pdlab '{}'", py, path.string(), fs::canonical("/proc/self/exe").string());
-      for (const auto& a : (*validate ? validate : reproduce)->remaining()) cmd += " '" + a + "'";
+      for (const auto& a : (*validate ? validate : *reproduce ? reproduce : study)->remaining()) cmd += " '" + a + "'";
       const int rc = std::system(cmd.c_str());
       return WIFEXITED(rc) ? WEXITSTATUS(rc) : kExitFailure;
     }

@@ -21,7 +21,8 @@ struct FieldData {
 
 class FieldWriter {
 public:
-  FieldWriter(const std::string& dir, const Points& points);
+  // Writes DIR/<stem>.h5 and DIR/<stem>.xmf.
+  FieldWriter(const std::string& dir, const Points& points, const std::string& stem = "fields");
   ~FieldWriter();
   FieldWriter(const FieldWriter&) = delete;
   FieldWriter& operator=(const FieldWriter&) = delete;
@@ -30,7 +31,7 @@ public:
 
 private:
   void write_xdmf() const;
-  std::string dir_;
+  std::string dir_, stem_;
   size_t n_;
   long file_ = -1;
   struct Snap {

@@ -21,6 +21,7 @@ inline constexpr int kExitOk = 0;
 inline constexpr int kExitFailure = 1;   // I/O or internal failure
 inline constexpr int kExitInput = 2;     // bad experiment file or arguments
 inline constexpr int kExitUnstable = 3;  // NaN/Inf or energy blow-up
+inline constexpr int kExitInterrupted = 130;  // SIGINT or SIGTERM: stopped cleanly, status "interrupted"
 
 struct RunResult {
   int exit_code = kExitOk;
