@@ -1,5 +1,6 @@
 // pdlab: the command line. run | check | list | describe.
 // Exit codes: 0 ok, 1 failure (I/O, internal), 2 bad input, 3 the run went unstable.
+#include <algorithm>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -37,6 +38,12 @@ void list_family() {
   const auto& reg = Registry<Base>::instance();
   fmt::print("  {}:\n", family_name(static_cast<Base*>(nullptr)));
   for (const auto& [name, info] : reg.entries()) fmt::print("    {:<22} {}\n", name, info.summary);
+}
+
+// "work-precision" -> "work_precision": study names on the command line, Python file names on disk.
+std::string underscored(std::string s) {
+  std::replace(s.begin(), s.end(), '-', '_');
+  return s;
 }
 
 template <class Base>
@@ -115,8 +122,11 @@ int main(int argc, char** argv) {
   auto* reproduce = app.add_subcommand("reproduce", "run every registered study and write report/index.md");
   reproduce->allow_extras();
   std::string study_name;
-  auto* study = app.add_subcommand("study", "numerical studies: stability (largest stable step per integrator)");
-  study->add_option("name", study_name, "which study: stability")->required()->check(CLI::IsMember({"stability"}));
+  auto* study = app.add_subcommand("study", "numerical studies: stability (largest stable step per integrator), "
+                                             "work-precision (error against cost)");
+  study->add_option("name", study_name, "which study: stability, work-precision")
+      ->required()
+      ->check(CLI::IsMember({"stability", "work-precision"}));
   study->allow_extras();
   int bench_reps = 5;
   auto* bench = app.add_subcommand("bench", "benchmark the right-hand side (bond updates per second, median of repetitions)");
@@ -223,7 +233,8 @@ int main(int argc, char** argv) {
       return kExitOk;
     }
     if (*validate || *reproduce || *study) {
-      const std::string script = *validate ? "validate.py" : *reproduce ? "reproduce.py" : "study_" + study_name + ".py";
+      const std::string script = *validate ? "validate.py" : *reproduce ? "reproduce.py"
+                                                                        : "study_" + underscored(study_name) + ".py";
       const fs::path path = fs::path(source_dir()) / "tools" / script;
       const std::string py = fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
       std::string cmd = fmt::format("{} '{}' --pdlab '{}'", py, path.string(), fs::canonical("/proc/self/exe").string());
