@@ -5,16 +5,21 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <iterator>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include <fmt/core.h>
+#include <nlohmann/json.hpp>
 #include <omp.h>
 
 #include "pdlab/config.hpp"
 #include "pdlab/error.hpp"
 #include "pdlab/integrator.hpp"
+#include "pdlab/simulation.hpp"
 #include "pdlab/system.hpp"
 
 using namespace pdlab;
@@ -328,4 +333,79 @@ TEST_CASE("arkode: an adaptive run completes on a cracked plate under traction a
   CHECK(st["rhs_evaluations"] == st["rhs_evaluations_arkode"]);
   CHECK(S.broken_directed > 0);  // bond breaking ran in the post-step hook
   for (double x : S.state) REQUIRE(std::isfinite(x));
+}
+
+TEST_CASE("arkode: a fixed step above the Silling-Askari estimate is refused, naming time.dt") {
+  // The check is the run driver's, before any output: the same bound for every integrator.
+  const auto dir = std::filesystem::temp_directory_path() / "pdlab_arkode_unstable_dt";
+  std::filesystem::remove_all(dir);
+  ExperimentConfig cfg = load_experiment_text(
+      kWavePlate, "wave.toml", {"time.integrator=arkode", "time.dt=1.0e-6", "output.plots=false"});
+  RunOptions opt;
+  opt.out_dir = dir.string();
+  opt.quiet = true;
+  opt.plots = false;
+  try {
+    run_experiment(cfg, opt);
+    FAIL("a step of 1 us (above the stable estimate) ran");
+  } catch (const InputError& e) {
+    const std::string msg = e.what();
+    MESSAGE(msg);
+    CHECK(msg.find("time.dt") != std::string::npos);
+    CHECK(msg.find("stable estimate") != std::string::npos);
+  }
+  CHECK_FALSE(std::filesystem::exists(dir));
+}
+
+namespace {
+struct CrackRun {
+  std::optional<double> initiation;
+  std::vector<double> damage;
+  nlohmann::json stats;
+};
+
+// rousseau_single at the paper's resolution and dt (0.04 us, 3750 steps to 150 us), run in process.
+CrackRun run_rousseau(const std::vector<std::string>& overrides) {
+  omp_set_num_threads(1);
+  const ExperimentConfig cfg =
+      load_experiment(std::string(PDLAB_SOURCE_DIR) + "/experiments/rousseau_single.toml", overrides);
+  System S(cfg);
+  auto integ = make_integrator(cfg);
+  integ->init(S, 0.0, *cfg.time.dt);
+  integ->advance_to(cfg.time.end);
+  CrackRun r;
+  r.initiation = S.initiation_time;
+  S.damage(r.damage);
+  r.stats = integ->stats();
+  return r;
+}
+}  // namespace
+
+TEST_CASE("arkode: on rousseau_single, fixed-step Bogacki-Shampine at the paper's dt matches velocity Verlet "
+          "(initiation within 1%, damage differing in < 1% of points) and an adaptive run reports its steps") {
+  // The issue's criteria. Both runs use the default (mixed-precision) right-hand side.
+  const CrackRun vv = run_rousseau({});
+  const CrackRun bs = run_rousseau({"time.integrator=arkode", "time.arkode.method=ARKODE_BOGACKI_SHAMPINE_4_2_3"});
+  REQUIRE(vv.initiation);
+  REQUIRE(bs.initiation);
+  REQUIRE(vv.damage.size() == bs.damage.size());
+  size_t differ = 0;
+  for (size_t i = 0; i < vv.damage.size(); ++i) differ += std::abs(vv.damage[i] - bs.damage[i]) > 1e-12;
+  const double frac = static_cast<double>(differ) / static_cast<double>(vv.damage.size());
+  MESSAGE(fmt::format("initiation: velocity Verlet {:.3f} us, Bogacki-Shampine {:.3f} us ({:+.2f}%); damage differs in "
+                      "{} of {} points ({:.3f}%)", *vv.initiation * 1e6, *bs.initiation * 1e6,
+                      100 * (*bs.initiation / *vv.initiation - 1), differ, vv.damage.size(), 100 * frac));
+  CHECK(std::abs(*bs.initiation / *vv.initiation - 1) < 0.01);
+  CHECK(frac < 0.01);
+  // Loose tolerances, adaptive Dormand-Prince from the paper's dt as the first step.
+  const CrackRun ad = run_rousseau({"time.integrator=arkode", "time.arkode.method=ARKODE_DORMAND_PRINCE_7_4_5",
+                                    "time.arkode.adaptive=true", "time.arkode.rtol=1e-3", "time.arkode.atol=1e-9"});
+  MESSAGE("adaptive Dormand-Prince, rtol 1e-3: " << ad.stats.dump());
+  REQUIRE(ad.initiation);
+  REQUIRE(ad.stats.contains("min_step"));
+  const double lo = ad.stats["min_step"], mid = ad.stats["median_step"], hi = ad.stats["max_step"];
+  CHECK(0 < lo);
+  CHECK(lo <= mid);
+  CHECK(mid <= hi);
+  CHECK(ad.stats["steps"].get<long>() > 0);
 }
