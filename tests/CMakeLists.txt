@@ -18,3 +18,7 @@ pdlab_test(test_verification verification test_verification.cpp)
 pdlab_test(test_config config test_config.cpp)
 pdlab_test(test_arkode verification test_arkode.cpp)
 
+
+# Speed never changes an answer (issue 8): threads, instruction sets, mixed against double precision.
+pdlab_test(test_performance performance test_performance.cpp)
+set_tests_properties(test_performance PROPERTIES TIMEOUT 300)

@@ -46,12 +46,21 @@ std::string underscored(std::string s) {
   return s;
 }
 
+// The library a plugin came from (--plugin, PDLAB_PLUGIN_PATH), or "built in".
+std::string plugin_library(const std::string& family, const std::string& name) {
+  for (const auto& p : loaded_plugins())
+    for (const auto& n : p.names)
+      if (n == family + "/" + name) return p.path;
+  return "built in";
+}
+
 template <class Base>
 bool describe_in(const std::string& name) {
   const auto* info = Registry<Base>::instance().find(name);
   if (!info) return false;
   fmt::print("{} ({} plugin)\n  {}\n", info->name, family_name(static_cast<Base*>(nullptr)), info->summary);
   if (!info->citation.empty()) fmt::print("  source: {}\n", info->citation);
+  fmt::print("  from: {}\n", plugin_library(family_name(static_cast<Base*>(nullptr)), info->name));
   if (info->params.empty()) {
     fmt::print("  parameters: none\n");
   } else {
@@ -60,8 +69,8 @@ bool describe_in(const std::string& name) {
       fmt::print("    {:<20} {:<8} default {:<10} unit {:<8} {}\n", p.name, kind_name(p.kind),
                  p.default_value ? *p.default_value : "(required)", p.unit.empty() ? "-" : p.unit, p.doc);
       if (p.min || p.max)
-        fmt::print("    {:<20} range {}{}, {}]\n", "", p.min_exclusive ? "(" : "[", p.min ? fmt::format("{}", *p.min) : "-inf",
-                   p.max ? fmt::format("{}", *p.max) : "inf");
+        fmt::print("    {:<20} range {}{}, {}{}\n", "", p.min_exclusive || !p.min ? "(" : "[",
+                   p.min ? fmt::format("{}", *p.min) : "-inf", p.max ? fmt::format("{}", *p.max) : "inf", p.max ? "]" : ")");
       if (!p.choices.empty()) fmt::print("    {:<20} one of: {}\n", "", fmt::join(p.choices, ", "));
     }
   }
@@ -280,6 +289,8 @@ int main(int argc, char** argv) {
       list_family<BondRule>();
       list_family<RightHandSide>();
       list_family<Integrator>();
+      if (!loaded_plugins().empty()) fmt::print("plugin libraries:\n");
+      for (const auto& p : loaded_plugins()) fmt::print("  {}: {}\n", p.path, fmt::join(p.names, ", "));
       return kExitOk;
     }
     if (*describe) {

@@ -1,0 +1,145 @@
+// The out-of-tree path of issue 9 end to end, as a researcher takes it (docs/plugins.md):
+//   cmake --install <this build> --prefix P        (a temporary prefix)
+//   cmake -S examples/out_of_tree_plugin -B B -DCMAKE_PREFIX_PATH=P && cmake --build B
+//   P/bin/pdlab run examples/out_of_tree_plugin/example.toml --plugin B/libgeometric.so
+// and checks the plugin's effect on the result against an analytic identity: on an exponential
+// gradient E(y) = E0 exp(beta y), the geometric mean of a bond's end values is the value at its
+// midpoint, sqrt(E(y_i) E(y_j)) = E((y_i + y_j)/2), so the out-of-tree "geometric" rule must give
+// the same run as the built-in "midpoint" rule, while the built-in "average" rule, larger by
+// cosh(beta (y_j - y_i)/2) on every bond, must give a shorter stable step, within the bound that
+// factor puts on it.
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <doctest/doctest.h>
+#include <fmt/core.h>
+#include <nlohmann/json.hpp>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+int shell(const std::string& cmd) {
+  const int rc = std::system(cmd.c_str());
+  if (rc == -1 || !WIFEXITED(rc)) return -1;
+  return WEXITSTATUS(rc);
+}
+
+std::string quote(const fs::path& p) { return fmt::format("'{}'", p.string()); }
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+struct TempDir {
+  fs::path path;
+  explicit TempDir(const std::string& tag) {
+    path = fs::temp_directory_path() / fmt::format("pdlab_test_out_of_tree_{}_{}", tag, ::getpid());
+    fs::remove_all(path);
+    fs::create_directories(path);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    if (!std::getenv("PDLAB_KEEP_TEST_DIRS")) fs::remove_all(path, ec);
+  }
+  fs::path operator/(const std::string& name) const { return path / name; }
+};
+
+// Run a step of the recipe with its output in `log`; on failure the log is shown.
+void step(const std::string& what, const std::string& cmd, const fs::path& log) {
+  const int rc = shell(fmt::format("{} > {} 2>&1 < /dev/null", cmd, quote(log)));
+  INFO(what << ": " << cmd << "\n" << read_text(log));
+  REQUIRE(rc == 0);
+}
+
+}  // namespace
+
+TEST_CASE("out-of-tree plugin: install pdlab, build the example with find_package(pdlab), run it with --plugin") {
+  TempDir tmp("example");
+  const fs::path prefix = tmp / "prefix", build = tmp / "build";
+  const std::string cmake = quote(PDLAB_CMAKE);
+
+  // 1. The package: headers, libpdlab.so, pdlabConfig.cmake with an exact-version file, bin/pdlab.
+  step("install", fmt::format("{} --install {} --prefix {}", cmake, quote(PDLAB_BINARY_DIR), quote(prefix)),
+       tmp / "install.log");
+  fs::path libdir;
+  for (const char* d : {"lib", "lib64"})
+    if (fs::exists(prefix / d / "cmake" / "pdlab" / "pdlabConfig.cmake")) libdir = prefix / d;
+  REQUIRE_MESSAGE(!libdir.empty(), "no lib*/cmake/pdlab/pdlabConfig.cmake under " << prefix);
+  CHECK(fs::exists(libdir / "cmake" / "pdlab" / "pdlabConfigVersion.cmake"));
+  CHECK(fs::exists(libdir / "libpdlab.so"));
+  CHECK(fs::exists(prefix / "include" / "pdlab" / "plugin_api.hpp"));
+  const fs::path pdlab = prefix / "bin" / "pdlab";
+  REQUIRE(fs::exists(pdlab));
+  // The installed binary runs from the prefix, finding the installed libpdlab.so.
+  step("installed pdlab --version", fmt::format("{} --version", quote(pdlab)), tmp / "version.log");
+  CHECK(read_text(tmp / "version.log").find(PDLAB_VERSION) != std::string::npos);
+
+  // 2. The example project, configured against the prefix only, with the compiler of this build.
+  const fs::path example = fs::path(PDLAB_SOURCE_DIR) / "examples" / "out_of_tree_plugin";
+  step("configure the example",
+       fmt::format("{} -S {} -B {} -DCMAKE_PREFIX_PATH={} -DCMAKE_CXX_COMPILER={}", cmake, quote(example), quote(build),
+                   quote(prefix), quote(PDLAB_CXX_COMPILER)),
+       tmp / "configure.log");
+  step("build the example", fmt::format("{} --build {}", cmake, quote(build)), tmp / "build.log");
+  const fs::path lib = build / "libgeometric.so";
+  REQUIRE(fs::exists(lib));
+
+  // 3. Runs of the example file. The plate is graded exponentially (E from 5 to 200 GPa over
+  // W = 10 mm), bonds use the double-precision reference loops, one thread.
+  const fs::path toml = example / "example.toml";
+  auto run = [&](const std::string& name, const std::string& args) {
+    const fs::path out = tmp / name;
+    step("run " + name,
+         fmt::format("OMP_WAIT_POLICY=PASSIVE {} run {} -o {} -q -t 1 --set material.gradient=exponential "
+                     "--set model.bond_based.precision=double {}",
+                     quote(pdlab), quote(toml), quote(out), args),
+         tmp / (name + ".log"));
+    const auto s = nlohmann::json::parse(read_text(out / "summary.json"));
+    REQUIRE(s.at("status") == "completed");
+    return s;
+  };
+  // The installed pdlab without the plugin refuses the file at the key that names it.
+  CHECK(shell(fmt::format("{} check {} > /dev/null 2>&1", quote(pdlab), quote(toml))) == 2);
+
+  const auto geo = run("geometric", "--plugin " + quote(lib));
+  const auto mid = run("midpoint", "--set model.bond=midpoint");
+  const auto avg = run("average", "--set model.bond=average");
+  const double Wg = geo.at("energy").at("strain"), Wm = mid.at("energy").at("strain"), Wa = avg.at("energy").at("strain");
+  const double dtg = geo.at("stable_dt"), dtm = mid.at("stable_dt"), dta = avg.at("stable_dt");
+  MESSAGE(fmt::format("strain energy at the end: geometric {:.6e} J, midpoint {:.6e} J, average {:.6e} J", Wg, Wm, Wa));
+  MESSAGE(fmt::format("stable dt: geometric {:.6e} s, midpoint {:.6e} s, average {:.6e} s", dtg, dtm, dta));
+  REQUIRE(Wg > 0);
+
+  // geometric == midpoint: the same bond constants up to round-off (sqrt of a product against
+  // exp of a mean), in a linear elastic run (fracture = false) that does not amplify it.
+  CHECK(dtg == doctest::Approx(dtm).epsilon(1e-12));
+  CHECK(Wg == doctest::Approx(Wm).epsilon(1e-9));
+  CHECK(double(geo.at("energy").at("external_work")) == doctest::Approx(double(mid.at("energy").at("external_work"))).epsilon(1e-9));
+
+  // average / geometric = cosh(beta dy / 2) per bond, between 1 (bonds along x) and cosh(beta D / 2),
+  // D = horizon + dx/2 the longest bond (partial volumes reach that far), beta = ln(E1/E0) / W.
+  const double beta = std::log(200.0e9 / 5.0e9) / 0.010, D = 3 * 0.5e-3 + 0.25e-3;
+  const double cmax = std::cosh(0.5 * beta * D);
+  // Silling-Askari step sqrt(2 rho_i / sum_j c_ij V_j / |xi|): every sum grows by a factor in
+  // [1, cmax], so dt_geometric / dt_average lies in [1, sqrt(cmax)] (exactly, a set-up quantity).
+  CHECK(dtg > dta);
+  CHECK(dtg / dta <= std::sqrt(cmax));
+  // The end energies show the rule: the average run differs from the geometric one by far more
+  // than the round-off the identity above allows (observed 8e-4 relative). Its sign is not
+  // asserted: the ramp is close to static but not static (kinetic energy of the order of the
+  // difference), so F^2 / 2k does not bound it.
+  CHECK(std::abs(Wg - Wa) > 1e-4 * Wa);
+  MESSAGE(fmt::format("dt_geometric / dt_average = {:.5f} (bound [1, {:.5f}]); W_geometric / W_average = {:.5f}",
+                      dtg / dta, std::sqrt(cmax), Wg / Wa));
+}
