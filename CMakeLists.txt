@@ -13,6 +13,12 @@ endif()
 
 option(PDLAB_BUILD_TESTS "Build the doctest suite" ON)
 option(PDLAB_BUILD_BENCH "Build the Google Benchmark programs" ON)
+# libFuzzer target for the experiment loader (tests/fuzz/); clang only, so OFF by default.
+option(PDLAB_BUILD_FUZZ "Build the libFuzzer target (needs clang)" OFF)
+if(PDLAB_BUILD_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 find_package(SUNDIALS REQUIRED COMPONENTS arkode nvecserial)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -76,6 +82,9 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/pdlabConfig.cmake ${CMAKE_CURRENT_BINA
 if(PDLAB_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(PDLAB_BUILD_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 if(PDLAB_BUILD_BENCH)
   find_package(benchmark REQUIRED)

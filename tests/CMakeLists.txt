@@ -22,3 +22,8 @@ pdlab_test(test_arkode verification test_arkode.cpp)
 # Speed never changes an answer (issue 8): threads, instruction sets, mixed against double precision.
 pdlab_test(test_performance performance test_performance.cpp)
 set_tests_properties(test_performance PROPERTIES TIMEOUT 300)
+
+# Robustness (issue 7): checkpoint/resume, output integrity, fuzz regressions. Reads fields.h5 itself.
+pdlab_test(test_robustness robustness test_robustness.cpp)
+target_link_libraries(test_robustness PRIVATE hdf5::hdf5)
+target_compile_definitions(test_robustness PRIVATE PDLAB_FUZZ_DIR="${CMAKE_CURRENT_SOURCE_DIR}/fuzz")

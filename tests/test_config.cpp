@@ -594,6 +594,21 @@ TEST_CASE("config: unknown plugins and output fields are refused with a suggesti
   }
 }
 
+TEST_CASE("config: unknown methods and plugin choices are refused, listing the valid ones") {
+  SUBCASE("an ARKODE table that does not exist") {
+    const std::string t = edit(kBase, "dt = 0.02e-6\n", "dt = 0.02e-6\nintegrator = \"arkode\"\n[time.arkode]\nmethod = \"ARKODE_RK4\"\n");
+    expect_error(t, "time.arkode.method", line_of(t, "method ="), {"ARKODE_RK4", "ARKODE_HEUN_EULER_2_1_2", "ARKODE_DORMAND_PRINCE_7_4_5"});
+  }
+  SUBCASE("a bond_based precision outside its choices") {
+    const std::string t = edit(kBase, "micromodulus = \"conical\"\n", "micromodulus = \"conical\"\n[model.bond_based]\nprecision = \"single\"\n");
+    expect_error(t, "model.bond_based.precision", line_of(t, "precision ="), {"single", "mixed", "double"});
+  }
+  SUBCASE("an unknown key in a plugin's table") {
+    const std::string t = edit(kBase, "dt = 0.02e-6\n", "dt = 0.02e-6\nintegrator = \"arkode\"\n[time.arkode]\nmethd = \"x\"\n");
+    expect_error(t, "time.arkode.methd", line_of(t, "methd ="), {"did you mean", "method"});
+  }
+}
+
 TEST_CASE("config: conflicting keys are refused") {
   SUBCASE("both m and horizon") {
     const std::string t = edit(kBase, "m = 3\n", "m = 3\nhorizon = 3.0e-3\n");

@@ -4,6 +4,9 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <sys/resource.h>
+#include <sys/statvfs.h>
+
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -51,9 +54,10 @@ static void write_dataset(hid_t loc, const std::string& name, const double* data
     throw std::runtime_error(fmt::format("HDF5 error: cannot create dataset {}", name));
   }
   const herr_t s = H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data);
-  H5Dclose(ds);
+  const herr_t c = H5Dclose(ds);  // writes the dataset's data: its failure is a write failure
   H5Sclose(space);
   check(s, "write dataset");
+  check(c, "write dataset (close)");
 }
 
 template <class T>
@@ -66,8 +70,37 @@ static void write_attr(hid_t loc, const char* name, hid_t type, T value) {
   check(s, "write attribute");
 }
 
+// HDF5 1.10 closes every open file at exit; one whose write failed makes that close crash. Files
+// are closed explicitly here, so the exit handler is not needed (must precede any other call).
+static void no_hdf5_atexit() {
+  static const bool once = (H5dont_atexit(), true);
+  (void)once;
+}
+
+// Refuse a snapshot that cannot fit, before touching the file: a failed HDF5 write leaves the
+// file unreadable, a refused one leaves it intact. Free space of the file system and the file
+// size limit (ulimit -f) are both checked, with 64 KiB for HDF5's metadata.
+static void ensure_room(const std::string& path, uintmax_t bytes, size_t done) {
+  const uintmax_t need = bytes + 65536;
+  struct statvfs sv {};
+  const std::string dir = std::filesystem::path(path).parent_path().string();
+  if (::statvfs(dir.empty() ? "." : dir.c_str(), &sv) == 0) {
+    const uintmax_t avail = static_cast<uintmax_t>(sv.f_bavail) * sv.f_frsize;
+    if (avail < need)
+      throw std::runtime_error(fmt::format("no space left for the next snapshot in {}: {} bytes needed, {} free; the file is "
+                                           "intact with its {} snapshots", path, need, avail, done));
+  }
+  struct rlimit rl {};
+  std::error_code ec;
+  const uintmax_t size = std::filesystem::file_size(path, ec);
+  if (!ec && ::getrlimit(RLIMIT_FSIZE, &rl) == 0 && rl.rlim_cur != RLIM_INFINITY && size + need > rl.rlim_cur)
+    throw std::runtime_error(fmt::format("the next snapshot would take {} past the file size limit (ulimit -f, {} bytes); "
+                                         "the file is intact with its {} snapshots", path, rl.rlim_cur, done));
+}
+
 FieldWriter::FieldWriter(const std::string& dir, const Points& P, const std::string& stem)
     : dir_(dir), stem_(stem), n_(P.n) {
+  no_hdf5_atexit();
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors are reported by us, once
   const std::string path = dir + "/" + stem + ".h5";
   hid_t f = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
@@ -79,6 +112,30 @@ FieldWriter::FieldWriter(const std::string& dir, const Points& P, const std::str
   write_attr(f, "nx", H5T_NATIVE_INT, P.nx);
   write_attr(f, "ny", H5T_NATIVE_INT, P.ny);
   write_attr(f, "dx", H5T_NATIVE_DOUBLE, P.dx);
+  check(H5Fflush(f, H5F_SCOPE_GLOBAL), "flush");
+  write_xdmf();
+}
+
+FieldWriter::FieldWriter(const std::string& dir, const Points& P, const std::string& stem, const Reopen& ro)
+    : dir_(dir), stem_(stem), n_(P.n) {
+  no_hdf5_atexit();
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const std::string path = dir + "/" + stem + ".h5";
+  hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  if (f < 0) throw std::runtime_error(fmt::format("cannot reopen {} to resume (missing or damaged)", path));
+  file_ = f;
+  for (size_t i = 0;; ++i) {
+    const std::string g = fmt::format("snapshot_{:03d}", i);
+    const htri_t there = H5Lexists(f, g.c_str(), H5P_DEFAULT);
+    if (i < ro.times.size()) {
+      if (there <= 0) throw std::runtime_error(fmt::format("cannot resume: {} lacks /{}", path, g));
+      snaps_.push_back({ro.times[i], g, ro.fields});
+    } else if (there > 0) {
+      check(H5Ldelete(f, g.c_str(), H5P_DEFAULT), "delete a snapshot written after the checkpoint");
+    } else {
+      break;
+    }
+  }
   check(H5Fflush(f, H5F_SCOPE_GLOBAL), "flush");
   write_xdmf();
 }
@@ -98,17 +155,38 @@ void FieldWriter::close() {
 }
 
 void FieldWriter::write_snapshot(double t, const std::vector<FieldData>& fields) {
+  if (file_ < 0) throw std::runtime_error(fmt::format("{}/{}.h5 is closed", dir_, stem_));
   const hid_t f = static_cast<hid_t>(file_);
+  const std::string path = dir_ + "/" + stem_ + ".h5";
+  uintmax_t bytes = 0;
+  for (const auto& fd : fields) bytes += static_cast<uintmax_t>(n_) * fd.components * sizeof(double);
+  ensure_room(path, bytes, snaps_.size());
   Snap s{t, fmt::format("snapshot_{:03d}", snaps_.size()), {}};
-  hid_t g = H5Gcreate2(f, s.group.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-  if (g < 0) throw std::runtime_error("HDF5 error: cannot create snapshot group");
-  write_attr(g, "time", H5T_NATIVE_DOUBLE, t);
-  for (const auto& fd : fields) {
-    write_dataset(g, fd.name, fd.data, n_, fd.components);
-    s.fields.push_back({fd.name, fd.components});
+  try {
+    hid_t g = H5Gcreate2(f, s.group.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    if (g < 0) throw std::runtime_error("HDF5 error: cannot create snapshot group");
+    try {
+      write_attr(g, "time", H5T_NATIVE_DOUBLE, t);
+      for (const auto& fd : fields) {
+        write_dataset(g, fd.name, fd.data, n_, fd.components);
+        s.fields.push_back({fd.name, fd.components});
+      }
+    } catch (...) {
+      H5Gclose(g);
+      throw;
+    }
+    check(H5Gclose(g), "close snapshot group");
+    check(H5Fflush(f, H5F_SCOPE_GLOBAL), "flush");
+  } catch (const std::exception& e) {
+    // A failed HDF5 write leaves the file unreadable: it must not pass for a result. Renamed,
+    // with its index removed, and the error says so.
+    H5Fclose(f);
+    file_ = -1;
+    std::error_code ec;
+    std::filesystem::rename(path, path + ".incomplete", ec);
+    std::filesystem::remove(dir_ + "/" + stem_ + ".xmf", ec);
+    throw std::runtime_error(fmt::format("{} (the file may be unreadable; renamed to {}.incomplete)", e.what(), path));
   }
-  H5Gclose(g);
-  check(H5Fflush(f, H5F_SCOPE_GLOBAL), "flush");
   snaps_.push_back(std::move(s));
   write_xdmf();
 }

@@ -8,15 +8,20 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <deque>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <optional>
+#include <sstream>
 
 #include <fmt/core.h>
 #include <omp.h>
 
+#include "pdlab/checkpoint.hpp"
 #include "pdlab/error.hpp"
 #include "pdlab/integrator.hpp"
 #include "pdlab/output.hpp"
@@ -130,6 +135,22 @@ double current_speed(const CrackTrack& tr) {
 }
 
 nlohmann::json json_or_null(const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); }
+std::optional<double> opt_of(const nlohmann::json& j) { return j.is_null() ? std::nullopt : std::optional<double>(j.get<double>()); }
+
+nlohmann::json track_to_json(const CrackTrack& tr) {
+  nlohmann::json smp = nlohmann::json::array();
+  for (const auto& [t, l] : tr.samples) smp.push_back({t, l});
+  return {{"tip", tr.tip ? nlohmann::json({(*tr.tip)[0], (*tr.tip)[1]}) : nlohmann::json(nullptr)},
+          {"length", tr.length}, {"max_speed", tr.max_speed}, {"samples", smp}};
+}
+void track_from_json(const nlohmann::json& j, CrackTrack& tr) {
+  if (j.at("tip").is_null()) tr.tip.reset();
+  else tr.tip = std::array<double, 2>{j["tip"][0].get<double>(), j["tip"][1].get<double>()};
+  tr.length = j.at("length").get<double>();
+  tr.max_speed = j.at("max_speed").get<double>();
+  tr.samples.clear();
+  for (const auto& p : j.at("samples")) tr.samples.emplace_back(p[0].get<double>(), p[1].get<double>());
+}
 
 }  // namespace
 
@@ -146,6 +167,36 @@ RunResult run_experiment(const ExperimentConfig& cfg, const RunOptions& opt) {
                                  "set time.allow_unstable = true to run anyway", stable, dt));
   const auto* integ_info = Registry<Integrator>::instance().find(cfg.time.integrator);
   std::unique_ptr<Integrator> integ = integ_info->make(cfg.time.params);
+  const bool ckpt_on = opt.checkpoint_interval >= 0;
+  if ((ckpt_on || opt.resume) && !integ->can_checkpoint())
+    throw InputError(cfg.file, 0, "time.integrator",
+                     fmt::format("'{}' cannot write or resume checkpoints (no bit-identical restart of its state); "
+                                 "expected velocity_verlet, or a run without --checkpoint-interval / --resume",
+                                 cfg.time.integrator));
+  // --- resume: the newest intact checkpoint, checked against this configuration ---
+  std::optional<Checkpoint> ck;
+  std::string ck_path;
+  if (opt.resume) {
+    {
+      std::ifstream sj(fs::path(opt.out_dir) / "summary.json");
+      nlohmann::json old;
+      if (sj && (old = nlohmann::json::parse(sj, nullptr, false)).is_object() && old.value("status", "") == "completed")
+        throw InputError(opt.out_dir, 0, "--resume", "expected an unfinished run, but summary.json says it completed");
+    }
+    auto nc = newest_checkpoint(opt.out_dir);
+    if (!nc)
+      throw InputError(opt.out_dir, 0, "--resume",
+                       "expected checkpoints/step_*.ckpt (written by --checkpoint-interval or at SIGINT/SIGTERM), found none");
+    ck_path = nc->first;
+    ck = std::move(nc->second);
+    const auto& m = ck->meta;
+    if (m.value("points", size_t{0}) != S.n() || m.value("directed_bonds", size_t{0}) != S.bonds.size() ||
+        m.value("integrator", std::string()) != cfg.time.integrator || m.value("dt", 0.0) != dt)
+      throw InputError(ck_path, 0, "--resume",
+                       fmt::format("expected a checkpoint of this configuration ({} points, {} bonds, {}, dt {}), got {} points, "
+                                   "{} bonds, {}, dt {}", S.n(), S.bonds.size(), cfg.time.integrator, dt, m.value("points", 0),
+                                   m.value("directed_bonds", 0), m.value("integrator", std::string("?")), m.value("dt", 0.0)));
+  }
 
   // Probes at the nearest point (ties: lowest index).
   std::vector<Probe> probes;
@@ -167,8 +218,16 @@ RunResult run_experiment(const ExperimentConfig& cfg, const RunOptions& opt) {
   // --- output folder: created only now that the input is known to be good ---
   fs::create_directories(opt.out_dir);
   // Files of an earlier run in the same folder would pass for this run's: remove every kind we write.
+  // A resumed run keeps its fields, history and checkpoints (cut back to the checkpoint below).
   for (const char* stale : {"fields.h5", "fields.xmf", "history.csv", "summary.json", "last_good.h5", "last_good.xmf"})
-    fs::remove(fs::path(opt.out_dir) / stale);
+    if (!ck || std::string(stale).find("fields") == std::string::npos) fs::remove(fs::path(opt.out_dir) / stale);
+  if (!ck) {
+    remove_checkpoints(opt.out_dir);
+    // What --resume reads: the configuration after --set overrides.
+    std::ostringstream rc;
+    rc << "# resolved configuration of " << cfg.file << " (pdlab run --resume reads this file)\n" << cfg.raw << "\n";
+    write_file_atomic((fs::path(opt.out_dir) / kResolvedConfig).string(), rc.str());
+  }
   for (const auto& e : fs::directory_iterator(opt.out_dir)) {
     const std::string f = e.path().filename().string();
     if (e.path().extension() == ".png" &&
@@ -176,15 +235,59 @@ RunResult run_experiment(const ExperimentConfig& cfg, const RunOptions& opt) {
       fs::remove(e.path());
   }
   std::optional<FieldWriter> fields;
-  if (!cfg.output.snapshots.empty() && !cfg.output.fields.empty()) fields.emplace(opt.out_dir, S.points);
-  std::ofstream hist(fs::path(opt.out_dir) / "history.csv");
-  hist << "time,kinetic_energy,strain_energy,external_work,broken_bonds,crack_tip_x,crack_tip_y,crack_length,crack_speed";
-  for (const auto& p : probes) hist << ",probe_" << p.spec.name << "_speed";
-  hist << "\n";
+  std::vector<double> snap_times;  // snapshots written so far (checkpoints record them)
+  if (!cfg.output.snapshots.empty() && !cfg.output.fields.empty()) {
+    if (ck) {
+      FieldWriter::Reopen ro;
+      ro.times = ck->meta.at("snapshot_times").get<std::vector<double>>();
+      for (const auto& f : cfg.output.fields) ro.fields.push_back({f, f == "displacement" || f == "velocity" ? 2 : 1});
+      fields.emplace(opt.out_dir, S.points, "fields", ro);
+      snap_times = ro.times;
+    } else {
+      fields.emplace(opt.out_dir, S.points);
+    }
+  }
+  // history.csv: each row is flushed and checked, so the file is valid up to its last row at every
+  // instant and a write error (full disk) stops the run instead of truncating the file silently.
+  const std::string hist_path = (fs::path(opt.out_dir) / "history.csv").string();
+  std::ofstream hist(hist_path, std::ios::trunc);
+  std::string hist_text;  // everything written so far (checkpoints record it)
+  auto hist_write = [&](const std::string& text) {
+    hist << text;
+    hist.flush();
+    if (!hist) throw std::runtime_error(fmt::format("cannot write {}: {}", hist_path, std::strerror(errno)));
+    hist_text += text;
+  };
+  if (ck) {
+    hist_write(ck->meta.at("history").get<std::string>());
+  } else {
+    std::string h = "time,kinetic_energy,strain_energy,external_work,broken_bonds,crack_tip_x,crack_tip_y,crack_length,crack_speed";
+    for (const auto& p : probes) h += ",probe_" + p.spec.name + "_speed";
+    hist_write(h + "\n");
+  }
 
   const double t0 = 0.0;
-  S.apply_initial_velocity(t0, S.v());
+  if (ck) {
+    // The saved state and broken bonds, before the integrator's first evaluation (which builds
+    // the right-hand side's cached bond arrays from them).
+    const auto st = ck->get<double>("state");
+    const auto br = ck->get<uint8_t>("broken");
+    if (st.size() != S.state.size() || br.size() != S.bonds.size())
+      throw std::runtime_error(fmt::format("{}: arrays of the wrong size", ck_path));
+    S.state = st;
+    for (size_t k = 0; k < br.size(); ++k)
+      if (br[k]) S.bonds.broken[k] = 1, S.bonds.kf[k] = 0.0;
+  } else {
+    S.apply_initial_velocity(t0, S.v());
+  }
   integ->init(S, t0, dt);
+  if (ck) {
+    integ->restore_state(ck->meta.at("integrator_state"), ck->get<double>("integrator"));
+    S.rhs_evaluations = ck->meta.at("rhs_evaluations").get<long>();
+    S.broken_directed = ck->meta.at("broken_directed").get<size_t>();
+    S.initiation_time = opt_of(ck->meta.at("initiation_time"));
+    S.damage_dirty = true;
+  }
   const double setup_s = std::chrono::duration<double>(Clock::now() - t_setup0).count();
 
   // --- per-step observers: probes, work of loads (trapezoid), non-finite state ---
@@ -194,13 +297,14 @@ RunResult run_experiment(const ExperimentConfig& cfg, const RunOptions& opt) {
   const auto t_run0 = Clock::now();
   const long n2 = static_cast<long>(4 * S.n());
   const double end = cfg.time.end;
+  std::function<void()> save_checkpoint;  // defined below, once every observer exists
+  auto last_ckpt = Clock::now();
   S.after_step = [&](long step, double t, const double*, const double* v) {
     const double p = S.load_power(t, v);
     work += 0.5 * (p + last_power) * (t - last_t);
     last_power = p, last_t = t;
     for (auto& pr : probes)
       if (!pr.arrival && std::hypot(v[2 * pr.index], v[2 * pr.index + 1]) > pr.spec.threshold) pr.arrival = t;
-    if (g_stop_signal) throw Interrupted{static_cast<int>(g_stop_signal)};
     int bad = 0;
     const double* y = S.state.data();
 #pragma omp parallel for schedule(static) reduction(| : bad)
@@ -209,6 +313,12 @@ RunResult run_experiment(const ExperimentConfig& cfg, const RunOptions& opt) {
       throw UnstableError(fmt::format("the state became non-finite (NaN or Inf) at step {}, t = {:.6g} s; likely cause: "
                                       "dt = {:.4g} s is above the stable step (estimate {:.4g} s), or a load too large for the grid",
                                       step, t, dt, stable), step, t);
+    // Only a state that passed the fault check is checkpointed or interrupted at.
+    if (g_stop_signal) throw Interrupted{static_cast<int>(g_stop_signal)};
+    if (ckpt_on && std::chrono::duration<double>(Clock::now() - last_ckpt).count() >= opt.checkpoint_interval) {
+      save_checkpoint();
+      last_ckpt = Clock::now();
+    }
     if (!opt.quiet && (step & 63) == 0) {
       const auto now = Clock::now();
       const double since = std::chrono::duration<double>(now - last_report).count();
@@ -245,9 +355,53 @@ RunResult run_experiment(const ExperimentConfig& cfg, const RunOptions& opt) {
   std::vector<double> good_state = S.state;
   double good_t = t0;
   long good_step = 0;
-  const double e_floor_ref = S.kinetic_energy() + S.strain_energy();
+  double e_floor_ref = S.kinetic_energy() + S.strain_energy();
   size_t snap_next = 0;
+  size_t stop_i = 0;  // the stop being integrated to (its sample not yet taken)
   std::string status = "completed", message;
+  double wall_before = 0;  // wall time of the runs before a resume
+  if (ck) {
+    const auto& m = ck->meta;
+    work = m.at("work").get<double>(), last_power = m.at("last_power").get<double>(), last_t = m.at("last_t").get<double>();
+    e_floor_ref = m.at("e_floor_ref").get<double>();
+    good_state = ck->get<double>("good_state");
+    good_t = m.at("good_t").get<double>(), good_step = m.at("good_step").get<long>();
+    snap_next = m.at("snap_next").get<size_t>(), stop_i = m.at("stop_index").get<size_t>();
+    wall_before = m.value("wall_time_s", 0.0);
+    for (size_t i = 0; i < probes.size(); ++i) probes[i].arrival = opt_of(m.at("probe_arrivals").at(i));
+    for (size_t c = 0; c < tracks.size(); ++c) track_from_json(m.at("tracks").at(c), tracks[c]);
+    if (stop_i >= uniq.size() || snap_next > cfg.output.snapshots.size())
+      throw std::runtime_error(fmt::format("{}: stop index out of range", ck_path));
+  }
+  std::string last_ckpt_path;
+  save_checkpoint = [&]() {
+    Checkpoint c;
+    auto& m = c.meta;
+    m["version"] = 1;
+    m["source_file"] = ck ? ck->meta.value("source_file", cfg.file) : cfg.file;
+    m["points"] = S.n(), m["directed_bonds"] = S.bonds.size(), m["integrator"] = cfg.time.integrator, m["dt"] = dt;
+    m["step"] = integ->steps(), m["time"] = integ->time();
+    nlohmann::json is;
+    std::vector<double> ia;
+    integ->save_state(is, ia);
+    m["integrator_state"] = is;
+    c.put("integrator", ia);
+    c.put("state", S.state);
+    c.put("broken", S.bonds.broken);
+    c.put("good_state", good_state);
+    m["rhs_evaluations"] = S.rhs_evaluations, m["broken_directed"] = S.broken_directed;
+    m["initiation_time"] = json_or_null(S.initiation_time);
+    m["work"] = work, m["last_power"] = last_power, m["last_t"] = last_t, m["e_floor_ref"] = e_floor_ref;
+    m["good_t"] = good_t, m["good_step"] = good_step, m["snap_next"] = snap_next, m["stop_index"] = stop_i;
+    m["snapshot_times"] = snap_times;
+    m["history"] = hist_text;
+    m["wall_time_s"] = wall_before + std::chrono::duration<double>(Clock::now() - t_run0).count();
+    nlohmann::json pa = nlohmann::json::array(), tj = nlohmann::json::array();
+    for (const auto& p : probes) pa.push_back(json_or_null(p.arrival));
+    for (const auto& tr : tracks) tj.push_back(track_to_json(tr));
+    m["probe_arrivals"] = pa, m["tracks"] = tj;
+    last_ckpt_path = write_checkpoint(opt.out_dir, integ->steps(), c);
+  };
   auto sample = [&](double t, bool is_hist, bool is_snap) {
     if (is_hist || is_snap) {
       if (!tracks.empty() && (S.damage_dirty || D.empty())) {
@@ -269,14 +423,14 @@ RunResult run_experiment(const ExperimentConfig& cfg, const RunOptions& opt) {
       const CrackTrack* main = nullptr;
       for (const auto& tr : tracks)
         if (!main || tr.length > main->length) main = &tr;
-      hist << fmt::format("{:.9e},{:.9e},{:.9e},{:.9e},{}", t, K, U, work, S.broken_directed / 2);
+      std::string row = fmt::format("{:.9e},{:.9e},{:.9e},{:.9e},{}", t, K, U, work, S.broken_directed / 2);
       if (main && main->tip)
-        hist << fmt::format(",{:.6e},{:.6e},{:.6e},{:.6e}", (*main->tip)[0], (*main->tip)[1], main->length, current_speed(*main));
+        row += fmt::format(",{:.6e},{:.6e},{:.6e},{:.6e}", (*main->tip)[0], (*main->tip)[1], main->length, current_speed(*main));
       else
-        hist << ",,,,";
+        row += ",,,,";
       for (const auto& p : probes)
-        hist << fmt::format(",{:.6e}", std::hypot(S.v()[2 * p.index], S.v()[2 * p.index + 1]));
-      hist << "\n";
+        row += fmt::format(",{:.6e}", std::hypot(S.v()[2 * p.index], S.v()[2 * p.index + 1]));
+      hist_write(row + "\n");
     }
     if (is_snap && fields) {
       std::vector<FieldData> out;
@@ -293,16 +447,22 @@ RunResult run_experiment(const ExperimentConfig& cfg, const RunOptions& opt) {
           out.push_back({f, 2, S.v()});
         }
       }
-      fields->write_snapshot(t, out);
+      try {
+        fields->write_snapshot(t, out);
+      } catch (const std::exception& e) {
+        throw std::runtime_error(fmt::format("cannot write snapshot {} (t = {:.6g} s): {}", snap_times.size(), t, e.what()));
+      }
+      snap_times.push_back(t);
     }
   };
 
-  if (!cfg.output.snapshots.empty() && cfg.output.snapshots.front() <= 0) {
-    sample(0.0, false, true);
-    ++snap_next;
-  }
   try {
-    for (double t : uniq) {
+    if (!ck && !cfg.output.snapshots.empty() && cfg.output.snapshots.front() <= 0) {
+      sample(0.0, false, true);
+      ++snap_next;
+    }
+    for (; stop_i < uniq.size(); ++stop_i) {
+      const double t = uniq[stop_i];
       integ->advance_to(t);
       const bool is_snap = snap_next < cfg.output.snapshots.size() &&
                            std::abs(cfg.output.snapshots[snap_next] - t) <= 1e-9 * dt;
@@ -332,6 +492,16 @@ RunResult run_experiment(const ExperimentConfig& cfg, const RunOptions& opt) {
     message = fmt::format("stopped by signal {} at t = {:.6g} s, step {}", i.signal == SIGINT ? "SIGINT" : "SIGTERM",
                           integ->time(), integ->steps());
     result.exit_code = kExitInterrupted;
+    if (integ->can_checkpoint()) {
+      try {
+        save_checkpoint();
+        message += fmt::format("; final checkpoint {}, continue with: pdlab run --resume {}", last_ckpt_path, opt.out_dir);
+      } catch (const std::exception& e) {
+        message += fmt::format("; the final checkpoint could not be written: {}", e.what());
+      }
+    } else {
+      message += fmt::format("; {} cannot checkpoint, so the run cannot be resumed", cfg.time.integrator);
+    }
   } catch (const std::exception& e) {
     status = "failed";
     message = e.what();
@@ -344,6 +514,10 @@ RunResult run_experiment(const ExperimentConfig& cfg, const RunOptions& opt) {
   const double run_s = std::chrono::duration<double>(Clock::now() - t_run0).count();
   if (fields) fields->close();
   hist.close();
+  if (status == "completed" && hist.fail()) {
+    status = "failed", message = fmt::format("cannot write {}: {}", hist_path, std::strerror(errno));
+    result.exit_code = kExitFailure;
+  }
 
   // --- summary.json ---
   using nlohmann::json;
@@ -352,7 +526,8 @@ RunResult run_experiment(const ExperimentConfig& cfg, const RunOptions& opt) {
   if (!message.empty()) s["message"] = message;
   s["experiment"] = cfg.experiment.name;
   s["title"] = cfg.experiment.title;
-  s["source_file"] = cfg.file;
+  s["source_file"] = ck ? ck->meta.value("source_file", cfg.file) : cfg.file;
+  if (ck) s["resumed_from"] = ck_path;
   s["points"] = S.n();
   s["grid"] = {{"nx", S.points.nx}, {"ny", S.points.ny}, {"dx", S.points.dx},
                {"covers", {S.points.nx * S.points.dx, S.points.ny * S.points.dx}}};
@@ -367,7 +542,7 @@ RunResult run_experiment(const ExperimentConfig& cfg, const RunOptions& opt) {
   s["integrator_stats"] = integ->stats();
   s["threads"] = omp_get_max_threads();
   s["setup_time_s"] = setup_s;
-  s["wall_time_s"] = run_s;
+  s["wall_time_s"] = wall_before + run_s;
   s["rhs_evaluations"] = S.rhs_evaluations;
   s["bond_updates_per_s"] = run_s > 0 ? static_cast<double>(S.rhs_evaluations) * static_cast<double>(S.bonds.size()) / run_s : 0.0;
   json pj = json::object();

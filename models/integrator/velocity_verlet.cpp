@@ -5,6 +5,7 @@
 // past s0 carries no force from that step on. The last step before a stop time is shortened to
 // land on it exactly.
 #include <cmath>
+#include <stdexcept>
 
 #include "pdlab/integrator.hpp"
 
@@ -62,6 +63,20 @@ public:
   long steps() const override { return steps_; }
   nlohmann::json stats() const override {
     return {{"steps", steps_}, {"rejected_steps", 0}, {"rhs_evaluations", sys_ ? sys_->rhs_evaluations : 0}};
+  }
+
+  // The state beyond System::state: the time grid (t, base, n, dt), the step count and a(n), so
+  // the next step is computed from exactly the numbers the uninterrupted run would use.
+  bool can_checkpoint() const override { return true; }
+  void save_state(nlohmann::json& s, std::vector<double>& arrays) const override {
+    s = {{"t", t_}, {"dt", dt_}, {"base", base_}, {"n", n_}, {"steps", steps_}};
+    arrays = a_;
+  }
+  void restore_state(const nlohmann::json& s, const std::vector<double>& arrays) override {
+    if (arrays.size() != a_.size()) throw std::runtime_error("checkpoint: acceleration array of the wrong size");
+    t_ = s.at("t").get<double>(), dt_ = s.at("dt").get<double>(), base_ = s.at("base").get<double>();
+    n_ = s.at("n").get<long>(), steps_ = s.at("steps").get<long>();
+    a_ = arrays;
   }
 
 private:

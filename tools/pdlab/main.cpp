@@ -14,6 +14,7 @@
 #include <fmt/ranges.h>
 #include <omp.h>
 
+#include "pdlab/checkpoint.hpp"
 #include "pdlab/config.hpp"
 #include "pdlab/error.hpp"
 #include "pdlab/integrator.hpp"
@@ -108,7 +109,13 @@ int main(int argc, char** argv) {
   int threads = 0;
 
   auto* run = app.add_subcommand("run", "run an experiment file");
-  run->add_option("file", file, "experiment file (TOML)")->required();
+  run->add_option("file", file, "experiment file (TOML); not with --resume");
+  double checkpoint_interval = -1;
+  std::string resume_dir;
+  run->add_option("--checkpoint-interval", checkpoint_interval,
+                  "write a restart file every T seconds of wall-clock time (0: every step) into OUT/checkpoints")
+      ->check(CLI::NonNegativeNumber);
+  run->add_option("--resume", resume_dir, "continue the run in DIR from its newest checkpoint (uses DIR/config.resolved.toml)");
   run->add_option("-o,--out", out_dir, "output folder (default: [output] dir, else out/<name>)");
   run->add_option("--set", sets, "override a key: --set discretization.dx=1e-3 (repeatable)");
   run->add_option("-t,--threads", threads, "OpenMP threads (default: all cores)");
@@ -157,10 +164,20 @@ int main(int argc, char** argv) {
     return code == 0 ? 0 : kExitInput;
   }
   if (threads > 0) omp_set_num_threads(threads);
+  if (*run && file.empty() == resume_dir.empty()) {
+    fmt::print(stderr, "pdlab: error: run: expected an experiment file or --resume DIR (exactly one)\n");
+    return kExitInput;
+  }
+  if (*run && !resume_dir.empty() && (!sets.empty() || !out_dir.empty())) {
+    fmt::print(stderr, "pdlab: error: run --resume: --set and --out do not apply (the run continues in {} with its saved configuration)\n",
+               resume_dir);
+    return kExitInput;
+  }
+
 
   try {
     load_plugins(plugin_files);
-    if (*run && is_study_file(file)) {
+    if (*run && resume_dir.empty() && is_study_file(file)) {
       const StudySpec st = load_study(file, sets);
       StudyRunOptions so;
       so.out_dir = out_dir.empty() ? (fs::path("out") / st.name).string() : out_dir;
@@ -181,10 +198,15 @@ int main(int argc, char** argv) {
       return rc;
     }
     if (*run) {
-      const ExperimentConfig cfg = load_experiment(file, sets);
+      if (!resume_dir.empty() && !fs::exists(fs::path(resume_dir) / kResolvedConfig))
+        throw InputError(resume_dir, 0, "--resume", fmt::format("expected a run folder holding {} (written by pdlab run)", kResolvedConfig));
+      const ExperimentConfig cfg = resume_dir.empty() ? load_experiment(file, sets)
+                                                      : load_experiment((fs::path(resume_dir) / kResolvedConfig).string());
       RunOptions opt;
-      opt.out_dir = resolve_out_dir(cfg, out_dir);
+      opt.out_dir = resume_dir.empty() ? resolve_out_dir(cfg, out_dir) : resume_dir;
       opt.quiet = quiet;
+      opt.checkpoint_interval = checkpoint_interval;
+      opt.resume = !resume_dir.empty();
       const RunResult r = run_experiment(cfg, opt);
       const auto& s = r.summary;
       if (r.exit_code != kExitOk) {

@@ -23,6 +23,14 @@ class FieldWriter {
 public:
   // Writes DIR/<stem>.h5 and DIR/<stem>.xmf.
   FieldWriter(const std::string& dir, const Points& points, const std::string& stem = "fields");
+  // Resuming a run (checkpoint.hpp): reopen DIR/<stem>.h5, keep the snapshots written before
+  // the checkpoint (their times and fields given here, as the checkpoint recorded them) and
+  // delete any written after it. Throws std::runtime_error when the file lacks one of them.
+  struct Reopen {
+    std::vector<double> times;
+    std::vector<std::pair<std::string, int>> fields;
+  };
+  FieldWriter(const std::string& dir, const Points& points, const std::string& stem, const Reopen& reopen);
   ~FieldWriter();
   FieldWriter(const FieldWriter&) = delete;
   FieldWriter& operator=(const FieldWriter&) = delete;

@@ -14,6 +14,10 @@ struct RunOptions {
   std::string out_dir;  // resolved output folder
   bool quiet = false;
   bool plots = true;    // call tools/plot_fields.py after the run (if output.plots)
+  // Checkpoints (checkpoint.hpp): one every checkpoint_interval seconds of wall-clock time
+  // (0: after every step; < 0: none, except the final one SIGINT/SIGTERM write).
+  double checkpoint_interval = -1;
+  bool resume = false;  // continue from the newest checkpoint in out_dir
 };
 
 // Exit codes of `pdlab run` (the contract; docs/experiment-format.md):
