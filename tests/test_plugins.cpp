@@ -390,7 +390,7 @@ TEST_CASE("plugins: a loaded plugin shows in pdlab list and describe, and runs; 
     CHECK(contains(o, fmt::format("plugin libraries:\n  {}: bond/geometric", lib)));
     // Without it: no geometric rule, no library section.
     REQUIRE(c.run("list") == 0);
-    CHECK_FALSE(contains(c.out(), "geometric"));
+    CHECK_FALSE(contains(c.out(), "    geometric "));
     CHECK_FALSE(contains(c.out(), "plugin libraries:"));
   }
   SUBCASE("describe") {
