@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """Figures of a pdlab study (a folder with sweep.json and one sub-folder per variant):
 damage maps of every variant side by side at each snapshot time (like the paper's convergence
-panels, figs. 8-10, and the single-crack variants, figs. 14-17), and the crack length and tip
+panels, figs. 8-10, and the single-crack variants, figs. 14-17), the same panels of the strain
+energy density where the variants wrote it (figs. 18-19, 24-25), and the crack length and tip
 speed of every variant against time on one plot.
 
 Usage: /usr/bin/python3 tools/plot_study.py OUT [--quiet]
@@ -19,23 +20,33 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 
-def snapshots(path):
+# field -> (file prefix, colour-bar label, colour scale: fixed [0, 1] or None = per panel)
+FIELDS = {
+    "damage": ("damage_panels", "damage [-]", (0.0, 1.0)),
+    "strain_energy_density": ("sed_panels", "strain energy density [J/m$^3$]", None),
+}
+
+
+def snapshots(path, field="damage"):
     out = {}
     with h5py.File(path, "r") as f:
         nx, ny, dx = int(f.attrs["nx"]), int(f.attrs["ny"]), float(f.attrs["dx"])
         for name in f:
-            if name.startswith("snapshot_") and "damage" in f[name]:
+            if name.startswith("snapshot_") and field in f[name]:
                 t = round(float(f[name].attrs["time"]) * 1e6, 3)
-                out[t] = np.asarray(f[name]["damage"]).reshape(ny, nx)
+                out[t] = np.asarray(f[name][field]).reshape(ny, nx)
     return out, [0, nx * dx * 1e3, 0, ny * dx * 1e3]
 
 
-def panels(root, variants, quiet):
+def panels(root, variants, quiet, field="damage"):
+    prefix, label, scale = FIELDS[field]
     data = {}
     for v in variants:
         p = os.path.join(root, v, "fields.h5")
         if os.path.exists(p):
-            data[v] = snapshots(p)
+            d = snapshots(p, field)
+            if d[0]:
+                data[v] = d
     if not data:
         return []
     times = sorted(set().union(*[set(d[0]) for d in data.values()]))
@@ -45,12 +56,18 @@ def panels(root, variants, quiet):
         fig, axes = plt.subplots(len(vs), 1, figsize=(8, 2.3 * len(vs) + 0.6), squeeze=False)
         for ax, v in zip(axes[:, 0], vs):
             img, ext = data[v][0][t], data[v][1]
-            im = ax.imshow(img, origin="lower", extent=ext, cmap="jet", vmin=0, vmax=1, interpolation="nearest")
+            lo, hi = scale if scale else (0.0, max(float(np.percentile(img, 99.5)), 1e-30))
+            im = ax.imshow(img, origin="lower", extent=ext, cmap="jet", vmin=lo, vmax=hi, interpolation="nearest")
             ax.set_title(f"{v}, t = {t:.1f} $\\mu$s", fontsize=10)
             ax.set_ylabel("y [mm]")
+            if not scale:
+                fig.colorbar(im, ax=ax, fraction=0.02, pad=0.02)
         axes[-1, 0].set_xlabel("x [mm]")
-        fig.colorbar(im, ax=axes[:, 0].tolist(), fraction=0.02, pad=0.02, label="damage [-]")
-        png = os.path.join(root, f"damage_panels_t{t:06.1f}us.png")
+        if scale:
+            fig.colorbar(im, ax=axes[:, 0].tolist(), fraction=0.02, pad=0.02, label=label)
+        else:
+            fig.suptitle(f"{label} (colour scale per panel: 0 to its 99.5th percentile)", fontsize=9)
+        png = os.path.join(root, f"{prefix}_t{t:06.1f}us.png")
         fig.savefig(png, dpi=100)
         plt.close(fig)
         written.append(png)
@@ -99,7 +116,8 @@ def main(argv):
     with open(os.path.join(root, "sweep.json")) as fh:
         idx = json.load(fh)
     variants = [r["variant"] for r in idx["variants"]]
-    written = panels(root, variants, "--quiet" in argv) + tips(root, variants)
+    quiet = "--quiet" in argv
+    written = [png for field in FIELDS for png in panels(root, variants, quiet, field)] + tips(root, variants)
     if "--quiet" not in argv:
         print(f"pdlab: wrote {len(written)} study figures in {root}")
     return 0

@@ -41,6 +41,32 @@ void list_family() {
   for (const auto& [name, info] : reg.entries()) fmt::print("    {:<22} {}\n", name, info.summary);
 }
 
+// Wall time of `bond_updates` directed-bond updates on `threads` threads. Rates per thread measured
+// on rousseau_single (2-core x86-64 with AVX-512, docs/performance.md): the mixed-precision kernel
+// 2.06e9/s on 2 threads, the double one 3.94e8/s; rounded down, so the estimate errs long.
+double estimated_seconds(const ExperimentConfig& cfg, double bond_updates, int threads) {
+  const auto& p = cfg.model.rhs_params;
+  const bool dbl = p.strings.count("precision") && p.strings.at("precision") == "double";
+  return bond_updates / ((dbl ? 1.8e8 : 9e8) * std::max(threads, 1));
+}
+
+// One line of `pdlab list` per experiment: paper section, variants, points, estimated cost (from
+// the grid rule and ~pi (delta/dx)^2 bonds per point; nothing is allocated).
+struct ListRow {
+  std::string kind, title, source;
+  size_t variants = 1;
+  double points_min = 0, points_max = 0, seconds = 0;
+};
+void add_to_row(ListRow& row, const ExperimentConfig& c) {
+  const double dx = c.discretization.dx;
+  const double pts = std::max(1.0, std::round(c.geometry.length / dx)) * std::max(1.0, std::round(c.geometry.width / dx));
+  const double r = c.discretization.horizon / dx;
+  const double steps = c.time.dt ? std::ceil(c.time.end / *c.time.dt) : 0;  // safety-factor runs: no estimate
+  row.points_min = row.points_min > 0 ? std::min(row.points_min, pts) : pts;
+  row.points_max = std::max(row.points_max, pts);
+  row.seconds += estimated_seconds(c, steps * pts * 3.14159265358979 * r * r, omp_get_max_threads());
+}
+
 // "work-precision" -> "work_precision": study names on the command line, Python file names on disk.
 std::string underscored(std::string s) {
   std::replace(s.begin(), s.end(), '-', '_');
@@ -174,7 +200,6 @@ int main(int argc, char** argv) {
     return kExitInput;
   }
 
-
   try {
     load_plugins(plugin_files);
     if (*run && resume_dir.empty() && is_study_file(file)) {
@@ -257,8 +282,7 @@ int main(int argc, char** argv) {
       fmt::print("dt:              {:.6g} s = {:.3f} x stable{}\n", dt, dt / stable,
                  dt > stable && !cfg.time.allow_unstable ? "  -- REFUSED: above the stable estimate" : "");
       fmt::print("steps:           {:.0f}\n", steps);
-      // 2.5e8 directed-bond updates per second and thread: a conservative figure for this code.
-      const double est = steps * static_cast<double>(S.bonds.size()) / (2.5e8 * omp_get_max_threads());
+      const double est = estimated_seconds(cfg, steps * static_cast<double>(S.bonds.size()), omp_get_max_threads());
       fmt::print("estimated run:   {:.1f} s on {} threads\n", est, omp_get_max_threads());
       if (cfg.time.dt && dt > stable && !cfg.time.allow_unstable) return kExitInput;
       return kExitOk;
@@ -295,15 +319,31 @@ int main(int argc, char** argv) {
         for (const auto& e : fs::directory_iterator(dir))
           if (e.path().extension() == ".toml") files.push_back(e.path());
         std::sort(files.begin(), files.end());
+        fmt::print("  {:<30} {:<10} {:>8} {:>15} {:>10}  {}\n", "file", "kind", "variants", "points", "est. cost", "source: title");
         for (const auto& f : files) {
-          std::string title;
+          ListRow row;
           try {
-            title = load_experiment(f.string()).experiment.title;
+            if (is_study_file(f.string())) {
+              const StudySpec st = load_study(f.string());
+              row.kind = "study", row.title = st.title, row.source = st.source, row.variants = st.variants.size();
+              for (const auto& v : st.variants) add_to_row(row, load_experiment(st.base, v.overrides));
+            } else {
+              const ExperimentConfig c = load_experiment(f.string());
+              row.kind = "experiment", row.title = c.experiment.title, row.source = c.experiment.source;
+              add_to_row(row, c);
+            }
           } catch (const InputError& e) {
-            title = std::string("(invalid: ") + e.what() + ")";
+            fmt::print("  {:<30} (invalid: {})\n", f.filename().string(), e.what());
+            continue;
           }
-          fmt::print("  {:<28} {}\n", f.filename().string(), title);
+          const std::string pts = row.points_min == row.points_max
+                                      ? fmt::format("{:.0f}", row.points_max)
+                                      : fmt::format("{:.0f}-{:.0f}", row.points_min, row.points_max);
+          fmt::print("  {:<30} {:<10} {:>8} {:>15} {:>9.0f}s  {}: {}\n", f.filename().string(), row.kind, row.variants,
+                     pts, std::ceil(row.seconds), row.source, row.title);
         }
+        fmt::print("  (est. cost: wall time of all variants on {} threads, from the grid and the measured kernel rate)\n",
+                   omp_get_max_threads());
       }
       fmt::print("plugins:\n");
       list_family<MicromodulusKernel>();

@@ -1,0 +1,92 @@
+// The experiment registry (issue 5): every file under experiments/ passes `pdlab check`, and a
+// small sweep runs end to end through `pdlab run` (variants, index files, figures, up-to-date skip).
+#include <doctest/doctest.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <string>
+#include <vector>
+
+#include <fmt/core.h>
+#include <nlohmann/json.hpp>
+
+namespace fs = std::filesystem;
+
+namespace {
+int run(const std::string& args) {
+  const std::string cmd = fmt::format("'{}' {} > /dev/null 2>&1", PDLAB_EXE, args);
+  const int rc = std::system(cmd.c_str());
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+bool is_png(const fs::path& p) {
+  const std::string s = slurp(p);
+  return s.size() > 1000 && s.compare(0, 8, "\x89PNG\r\n\x1a\n") == 0;
+}
+}  // namespace
+
+TEST_CASE("registry: every experiment and study file under experiments/ passes pdlab check") {
+  std::vector<fs::path> files;
+  for (const auto& e : fs::directory_iterator(fs::path(PDLAB_SOURCE_DIR) / "experiments"))
+    if (e.path().extension() == ".toml") files.push_back(e.path());
+  REQUIRE(files.size() >= 10);  // the paper's studies (model-notes.md sec. 4) and the sensitivity runs
+  for (const auto& f : files) {
+    CAPTURE(f.string());
+    CHECK(run(fmt::format("check '{}'", f.string())) == 0);
+  }
+}
+
+TEST_CASE("registry: a two-variant sweep runs end to end: sub-folders, sweep.json, sweep.csv, figures, skip when up to date") {
+  const fs::path out = fs::temp_directory_path() / "pdlab_test_tiny_sweep";
+  fs::remove_all(out);
+  const std::string study = std::string(PDLAB_TEST_DATA) + "/tiny_sweep.toml";
+  REQUIRE(run(fmt::format("run '{}' --out '{}' -j 2 -q", study, out.string())) == 0);
+
+  const auto idx = nlohmann::json::parse(slurp(out / "sweep.json"));
+  REQUIRE(idx["variants"].size() == 2);
+  const std::vector<std::string> names = {"one_MPa", "two_MPa"};
+  for (size_t k = 0; k < 2; ++k) {
+    const auto& row = idx["variants"][k];
+    CHECK(row["variant"] == names[k]);
+    CHECK(row["status"] == "completed");
+    const auto summary = nlohmann::json::parse(slurp(out / names[k] / "summary.json"));
+    CHECK(summary["status"] == "completed");
+    CHECK(summary["points"] == 200);
+  }
+  // Linear elasticity, no fracture: twice the traction gives four times the work (force x
+  // displacement), up to the bond force's geometric nonlinearity, of the order of the strain
+  // sigma/E = 1 MPa / 70 GPa = 1.4e-5.
+  const auto s1 = nlohmann::json::parse(slurp(out / "one_MPa" / "summary.json"));
+  const auto s2 = nlohmann::json::parse(slurp(out / "two_MPa" / "summary.json"));
+  const double w1 = s1["energy"]["external_work"], w2 = s2["energy"]["external_work"];
+  CHECK(w2 / w1 == doctest::Approx(4.0).epsilon(1e-4));
+
+  const std::string csv = slurp(out / "sweep.csv");
+  size_t lines = 0;
+  for (char c : csv) lines += c == '\n';
+  CHECK(lines == 3);  // header + one row per variant
+  CHECK(csv.rfind("variant,status,", 0) == 0);
+
+  for (const char* png : {"damage_panels_t0002.5us.png", "damage_panels_t0005.0us.png", "sed_panels_t0002.5us.png",
+                          "sed_panels_t0005.0us.png"}) {
+    CAPTURE(png);
+    CHECK(is_png(out / png));
+  }
+
+  // A second run finds both variants up to date and skips them; --force runs them again.
+  REQUIRE(run(fmt::format("run '{}' --out '{}' -j 2 -q --no-plots", study, out.string())) == 0);
+  const auto again = nlohmann::json::parse(slurp(out / "sweep.json"));
+  for (const auto& row : again["variants"]) CHECK(row["skipped"] == true);
+  REQUIRE(run(fmt::format("run '{}' --out '{}' -j 2 -q --no-plots --force", study, out.string())) == 0);
+  const auto forced = nlohmann::json::parse(slurp(out / "sweep.json"));
+  for (const auto& row : forced["variants"]) CHECK(row["skipped"] == false);
+  fs::remove_all(out);
+}
