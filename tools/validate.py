@@ -493,7 +493,10 @@ def check_convergence(data, check):
                         f"{d[0] * 1e3:.2f} mm", f"mean <= {tol * 1e3:.2f} mm", d[0] <= tol and not d[2]))
     if check.get("monotone", True) and len(means) > 1:
         c = dict(check, quantity=f"{check['quantity']}: distance shrinks under refinement")
-        ok = None if None in means else all(a > b for a, b in zip(means[:-1], means[1:]))
+        if None in means:  # a variant without a comparable path: FAIL when every run completed
+            ok = False if all(data.status(check["study"], v) == "run completed" for v in order) else None
+        else:
+            ok = all(a > b for a, b in zip(means[:-1], means[1:]))
         rows.append(row(c, "decreasing", " > ".join("-" if m is None else f"{m * 1e3:.2f}" for m in means) + " mm",
                         "-", "monotone", ok))
     return rows
@@ -595,14 +598,16 @@ def figure_double(data, fig_dir):
     p = data.paths("rousseau_double", None)
     if not p:
         return None
-    fig, ax = plt.subplots(figsize=(9, 3.2))
-    draw_paths(ax, p, f"double crack: damage and extracted paths, t = {p['time'] * 1e6:.0f} us")
+    fig, ax = plt.subplots(figsize=(9, 4.2))
+    draw_paths(ax, p, f"double crack: damage and extracted paths (white), t = {p['time'] * 1e6:.0f} us")
+    ax.set_xlim(40, 112)
     for x0, sgn in ((61, 1), (91, -1)):  # the paper's description: straight at first, then toward the centre line
         ax.annotate("", xy=(x0 + sgn * 8, 30), xytext=(x0, 15), arrowprops=dict(arrowstyle="->", color="k", ls="--"))
         ax.plot([x0, x0], [9, 15], "k--", lw=1)
     ax.axvline(76, color="k", lw=0.6, ls=":")
     ax.text(77, 2, "centre line", fontsize=7)
-    ax.text(2, 33, "dashed: the paper's description (figs. 20-21): straight, then toward the centre line", fontsize=7, color="w")
+    ax.text(42, 33, "black dashed: a sketch of the paper's description (figs. 20-21, lost):\nstraight at first, then "
+            "toward the centre line (direction only, not a measured path)", fontsize=7, color="w")
     fig.tight_layout()
     png = os.path.join(fig_dir, "crack_path_double.png")
     fig.savefig(png, dpi=110)
@@ -703,7 +708,10 @@ def write_report(args, data, rows, report, wall, fig_paths):
     md = ["# pdlab validation report", "",
           f"Regenerate with `OMP_WAIT_POLICY=PASSIVE {cmd}` from the source directory "
           f"({'coarse quick pass' if args.quick else 'full paper resolution'}); "
-          f"{wall:.0f} s on {os.cpu_count()} cores. References, tolerances and their reasons: "
+          f"this pass {wall:.0f} s on {os.cpu_count()} cores (runs that are up to date are reused; the "
+          f"{sum(len(r['order']) for r in data.results.values())} runs took "
+          f"{sum((v[0] or {}).get('wall_time_s', 0) for r in data.results.values() for v in r['variants'].values()):.0f} s "
+          "of stepping in all). References, tolerances and their reasons: "
           "[validation/reference.toml](" + rel(REFERENCE) + ").", "",
           "Kinds: **experiment** (Rousseau & Tippur 2001, as quoted by the paper), **paper_simulation** (the paper's own "
           "PD results), **qualitative** (the paper's described outcomes, made numbers), **verification** (the code "
@@ -755,9 +763,11 @@ def write_report(args, data, rows, report, wall, fig_paths):
             md.append(f"| {v} | {fmt_us(data.arrival('load_width_sensitivity', v))} | "
                       f"{fmt_us(data.initiation('load_width_sensitivity', v))} |")
         md.append("")
-    md += ["## Runs", "", "| study | wall [s] | exit |", "|---|---|---|"]
+    md += ["## Runs", "", "| study | variants | stepping wall time of the runs [s] | this pass [s] | exit |",
+           "|---|---|---|---|---|"]
     for st, res in data.results.items():
-        md.append(f"| {st} | {res['wall']:.0f} | {res['rc']} |")
+        run_s = sum((v[0] or {}).get("wall_time_s", 0) for v in res["variants"].values())
+        md.append(f"| {st} | {len(res['order'])} | {run_s:.0f} | {res['wall']:.0f} | {res['rc']} |")
     with open(report, "w") as fh:
         fh.write("\n".join(md) + "\n")
 
