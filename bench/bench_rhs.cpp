@@ -1,31 +1,49 @@
 // Bond updates per second of the bond-based right-hand side on the paper's single-crack plate
-// (experiments/rousseau_single.toml: dx = 0.5 mm, m = 4, ~1.5 million directed bonds), on 1 and 2
-// threads. A "bond update" is one directed bond i->j evaluated once.
-//   BM_rhs            acceleration(), the default precision (mixed: float per bond, sums in
-//                     double, the widest SIMD loop this CPU has; models/rhs/bond_kernels.hpp)
-//   BM_rhs_double     acceleration() with [model.bond_based] precision = "double"
+// (experiments/rousseau_single.toml: dx = 0.5 mm, m = 4, 22496 points, 1.48 million directed
+// bonds), on 1 and 2 threads. A "bond update" is one directed bond i->j evaluated once.
+//   BM_fused          break_and_accelerate(): velocity Verlet's pass (break test + force) in the
+//                     default precision (mixed: float per bond, sums in double, the widest SIMD
+//                     loop this CPU has; models/rhs/bond_kernels.hpp). This is "the RHS alone".
+//   BM_rhs            acceleration() alone (no break test), mixed
 //   BM_rhs_avx2, BM_rhs_scalar   the mixed loops forced to a narrower instruction set
-//   BM_fused          break_and_accelerate() (velocity Verlet's pass: break test + force), mixed
-//   BM_fused_double   the same in double
-//   BM_reference_loop a plain loop (one directed bond per iteration, double, force only), kept
-//                     here for comparison
-//   BM_run            a short run: 250 velocity-Verlet steps from rest under the impact load
-//                     (before any bond breaks), System and integrator only, no observers/output
-// Run through `pdlab bench` (median of repetitions) or directly: bench/pdlab_bench.
+//   BM_fused_double   break_and_accelerate() with [model.bond_based] precision = "double"
+//   BM_energy         strain_energy_density(), mixed (what each history sample costs)
+//   BM_plain_fused    the plain fused scalar loop of issue 8 (force and break test in one pass,
+//                     float bond constants, double positions, CSR order), kept for comparison
+//   BM_reference_loop the textbook double loop (branch on broken, divide for the stretch)
+//   BM_whole_run      (runs first) `pdlab run experiments/rousseau_single.toml` as a child process, asking for
+//                     summary.json only (no snapshots, no plots): process wall time, the stepping
+//                     time summary.json reports, the child's peak memory (wait4 ru_maxrss)
+// `pdlab bench` runs this with --benchmark_repetitions (default 5) and this program then prints a
+// summary of the medians: rates per thread count, ratios against the plain loops, the framework's
+// share of a run (1 - evaluations x fused-pass time / stepping time), bytes per bond.
 #include <benchmark/benchmark.h>
 #include <omp.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <limits>
 #include <map>
 #include <memory>
 #include <random>
 #include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "pdlab/config.hpp"
 #include "pdlab/integrator.hpp"
 #include "pdlab/system.hpp"
 
 namespace {
+
+const std::string kExperiment = std::string(PDLAB_SOURCE_DIR) + "/experiments/rousseau_single.toml";
 
 // The plate, once per set of overrides, with small random displacements.
 pdlab::System& paper_plate(const std::string& overrides = "") {
@@ -34,8 +52,7 @@ pdlab::System& paper_plate(const std::string& overrides = "") {
   if (!sys) {
     std::vector<std::string> ov;
     if (!overrides.empty()) ov.push_back(overrides);
-    auto cfg = pdlab::load_experiment(std::string(PDLAB_SOURCE_DIR) + "/experiments/rousseau_single.toml", ov);
-    sys = std::make_unique<pdlab::System>(cfg);
+    sys = std::make_unique<pdlab::System>(pdlab::load_experiment(kExperiment, ov));
     std::mt19937 rng(1);
     std::uniform_real_distribution<double> d(-1e-7, 1e-7);  // small random displacements [m]
     for (size_t k = 0; k < 2 * sys->n(); ++k) sys->u()[k] = d(rng);
@@ -44,9 +61,9 @@ pdlab::System& paper_plate(const std::string& overrides = "") {
 }
 
 void count(benchmark::State& st, double bonds_per_iteration) {
-  st.counters["bond_updates_per_s"] = benchmark::Counter(bonds_per_iteration * st.iterations(),
+  st.counters["bond_updates_per_s"] = benchmark::Counter(bonds_per_iteration * static_cast<double>(st.iterations()),
                                                          benchmark::Counter::kIsRate);
-  st.counters["threads"] = static_cast<double>(st.range(0));
+  st.counters["bonds"] = bonds_per_iteration;
 }
 
 // The plate for `overrides`, or nullptr (and the benchmark skipped) where this CPU cannot run it.
@@ -80,6 +97,7 @@ void fused(benchmark::State& st, const std::string& overrides) {
   pdlab::System& S = *plate;
   std::vector<double> a(2 * S.n());
   bool tip = false;
+  S.rhs_model->break_and_accelerate(S.u(), a.data(), S.near_tip, &tip);
   for (auto _ : st) {
     const size_t nb = S.rhs_model->break_and_accelerate(S.u(), a.data(), S.near_tip, &tip);
     benchmark::DoNotOptimize(nb);
@@ -88,14 +106,62 @@ void fused(benchmark::State& st, const std::string& overrides) {
   count(st, static_cast<double>(S.bonds.size()));
 }
 
+void BM_fused(benchmark::State& st) { fused(st, ""); }
 void BM_rhs(benchmark::State& st) { rhs(st, ""); }
-void BM_rhs_double(benchmark::State& st) { rhs(st, "model.bond_based.precision=\"double\""); }
 void BM_rhs_avx2(benchmark::State& st) { rhs(st, "model.bond_based.simd=\"avx2\""); }
 void BM_rhs_scalar(benchmark::State& st) { rhs(st, "model.bond_based.simd=\"scalar\""); }
-void BM_fused(benchmark::State& st) { fused(st, ""); }
 void BM_fused_double(benchmark::State& st) { fused(st, "model.bond_based.precision=\"double\""); }
 
-// The plain loop: the textbook form, branch on the broken flag, divide for the stretch.
+void BM_energy(benchmark::State& st) {
+  omp_set_num_threads(static_cast<int>(st.range(0)));
+  pdlab::System& S = paper_plate();
+  std::vector<double> W;
+  S.strain_energy_density(W);
+  for (auto _ : st) {
+    S.strain_energy_density(W);
+    benchmark::DoNotOptimize(W.data());
+  }
+  count(st, static_cast<double>(S.bonds.size()));
+}
+
+// Issue 8's plain fused loop: one directed bond per iteration, force and break test in one pass,
+// float bond constants (kf, rc2), double positions and displacements.
+void BM_plain_fused(benchmark::State& st) {
+  omp_set_num_threads(static_cast<int>(st.range(0)));
+  auto& S = paper_plate();
+  const auto& B = S.bonds;
+  const auto& P = S.points;
+  std::vector<float> kf(B.kf.begin(), B.kf.end()), rc2(B.size()), len(B.len.begin(), B.len.end());
+  for (size_t k = 0; k < B.size(); ++k)
+    rc2[k] = std::isfinite(B.rc2[k]) ? static_cast<float>(B.rc2[k]) : std::numeric_limits<float>::max();
+  std::vector<uint8_t> broken = B.broken;
+  std::vector<double> a(2 * S.n());
+  const double* u = S.u();
+  for (auto _ : st) {
+    long nb = 0;
+#pragma omp parallel for schedule(static) reduction(+ : nb)
+    for (long i = 0; i < static_cast<long>(P.n); ++i) {
+      double fx = 0, fy = 0;
+      for (uint32_t k = B.offset[i]; k < B.offset[i + 1]; ++k) {
+        const uint32_t j = B.nbr[k];
+        const double ex = P.x[j] - P.x[i] + u[2 * j] - u[2 * i];
+        const double ey = P.y[j] - P.y[i] + u[2 * j + 1] - u[2 * i + 1];
+        const double r2 = ex * ex + ey * ey;
+        if (r2 > rc2[k] && !broken[k]) broken[k] = 1, kf[k] = 0, ++nb;
+        const double f = kf[k] * (1.0 - len[k] / std::sqrt(r2));
+        fx += f * ex;
+        fy += f * ey;
+      }
+      a[2 * i] = fx / P.rho[i];
+      a[2 * i + 1] = fy / P.rho[i];
+    }
+    benchmark::DoNotOptimize(nb);
+    benchmark::DoNotOptimize(a.data());
+  }
+  count(st, static_cast<double>(B.size()));
+}
+
+// The textbook loop: branch on the broken flag, divide for the stretch, all double.
 void BM_reference_loop(benchmark::State& st) {
   omp_set_num_threads(static_cast<int>(st.range(0)));
   auto& S = paper_plate();
@@ -126,44 +192,143 @@ void BM_reference_loop(benchmark::State& st) {
   count(st, static_cast<double>(B.size()));
 }
 
-// 250 steps (10 us of the experiment) from rest: velocity Verlet's vector updates, the fused
-// break-and-force pass and the loads, as in `pdlab run` less its observers and output.
-void BM_run(benchmark::State& st) {
-  omp_set_num_threads(static_cast<int>(st.range(0)));
-  static std::unique_ptr<pdlab::System> sys;
-  if (!sys) {
-    sys = std::make_unique<pdlab::System>(
-        pdlab::load_experiment(std::string(PDLAB_SOURCE_DIR) + "/experiments/rousseau_single.toml"));
-  }
-  pdlab::System& S = *sys;
-  const auto* vv = pdlab::Registry<pdlab::Integrator>::instance().find("velocity_verlet");
-  const double dt = S.config().time.dt.value_or(0.04e-6);  // the experiment gives dt = 0.04 us
-  constexpr long kSteps = 250;
-  long steps = 0;
+// One `pdlab run` of the paper case with only summary.json asked for, as a child process.
+void BM_whole_run(benchmark::State& st) {
+  const int threads = static_cast<int>(st.range(0));
+  const std::string out = "/tmp/pdlab_bench_run_" + std::to_string(getpid());
+  const std::string t = std::to_string(threads);
+  double wall = 0, stepping = 0, setup = 0, maxrss = 0, evals = 0, bonds = 0;
   for (auto _ : st) {
-    st.PauseTiming();
-    std::fill(S.state.begin(), S.state.end(), 0.0);
-    auto integ = vv->make(pdlab::default_params(vv->params));
-    st.ResumeTiming();
-    integ->init(S, 0.0, dt);
-    integ->advance_to(kSteps * dt);
-    steps += integ->steps();
-    benchmark::DoNotOptimize(S.state.data());
+    const auto t0 = std::chrono::steady_clock::now();
+    const pid_t pid = fork();
+    if (pid == 0) {
+      if (FILE* null = std::freopen("/dev/null", "w", stdout)) (void)null;
+      execl(PDLAB_EXE, PDLAB_EXE, "run", kExperiment.c_str(), "-o", out.c_str(), "-t", t.c_str(), "-q", "--no-plots",
+            "--set", "output.snapshots=[]", static_cast<char*>(nullptr));
+      _exit(127);
+    }
+    int status = 0;
+    rusage ru{};
+    wait4(pid, &status, 0, &ru);
+    const double w = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    st.SetIterationTime(w);
+    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+      st.SkipWithError("pdlab run failed");
+      break;
+    }
+    std::ifstream f(out + "/summary.json");
+    const auto s = nlohmann::json::parse(f);
+    wall += w;
+    stepping += s["wall_time_s"].get<double>();
+    setup += s["setup_time_s"].get<double>();
+    evals += s["rhs_evaluations"].get<double>();
+    bonds = s["directed_bonds"].get<double>();
+    maxrss = std::max(maxrss, static_cast<double>(ru.ru_maxrss) * 1024.0);  // KiB on Linux
   }
-  st.counters["bond_updates_per_s"] =
-      benchmark::Counter(static_cast<double>(S.bonds.size()) * static_cast<double>(steps), benchmark::Counter::kIsRate);
-  st.counters["steps_per_s"] = benchmark::Counter(static_cast<double>(steps), benchmark::Counter::kIsRate);
-  st.counters["threads"] = static_cast<double>(st.range(0));
+  std::filesystem::remove_all(out);
+  const double n = static_cast<double>(st.iterations());
+  st.counters["process_wall_s"] = wall / n;
+  st.counters["stepping_s"] = stepping / n;
+  st.counters["setup_s"] = setup / n;
+  st.counters["rhs_evaluations"] = evals / n;
+  st.counters["bond_updates_per_s"] = evals * bonds / stepping;
+  st.counters["bonds"] = bonds;
+  st.counters["peak_rss_bytes"] = maxrss;
+}
+
+// Keeps the median of each benchmark (name -> seconds per iteration, counters).
+class Collector : public benchmark::ConsoleReporter {
+public:
+  Collector() : ConsoleReporter(OO_Tabular) {}
+  struct Result {
+    double seconds = 0;
+    benchmark::UserCounters counters;
+  };
+  std::map<std::string, Result> median;
+  void ReportRuns(const std::vector<Run>& runs) override {
+    ConsoleReporter::ReportRuns(runs);
+    for (const Run& r : runs) {
+      if (r.error_occurred) continue;
+      const bool agg = r.run_type == Run::RT_Aggregate;
+      if (agg && r.aggregate_name != "median") continue;
+      // One repetition has no aggregates: keep its run itself.
+      const std::string name = r.run_name.function_name + "/" + r.run_name.args;
+      if (!agg && median.count(name)) continue;
+      median[name] = {r.GetAdjustedRealTime() / benchmark::GetTimeUnitMultiplier(r.time_unit), r.counters};
+    }
+  }
+};
+
+void print_summary(const Collector& c) {
+  const auto get = [&](const std::string& name, int threads) -> const Collector::Result* {
+    const auto it = c.median.find(name + "/" + std::to_string(threads));
+    return it == c.median.end() ? nullptr : &it->second;
+  };
+  const auto rate = [](const Collector::Result* r) { return r ? r->counters.at("bonds").value / r->seconds : 0.0; };
+  std::printf("\n== summary (medians; %u cores on this machine; OMP_WAIT_POLICY=%s) ==\n",
+              static_cast<unsigned>(sysconf(_SC_NPROCESSORS_ONLN)),
+              std::getenv("OMP_WAIT_POLICY") ? std::getenv("OMP_WAIT_POLICY") : "(default)");
+  std::printf("%-34s %12s %12s %10s\n", "bond updates per second", "1 thread", "2 threads", "2T/1T");
+  const char* rows[][2] = {{"BM_fused", "RHS alone: break + force, mixed"},
+                           {"BM_rhs", "force only, mixed"},
+                           {"BM_rhs_avx2", "force only, mixed, AVX2"},
+                           {"BM_rhs_scalar", "force only, mixed, scalar"},
+                           {"BM_fused_double", "break + force, double"},
+                           {"BM_energy", "strain energy density, mixed"},
+                           {"BM_plain_fused", "plain fused loop (issue 8)"},
+                           {"BM_reference_loop", "textbook double loop"}};
+  for (const auto& row : rows) {
+    const double r1 = rate(get(row[0], 1)), r2 = rate(get(row[0], 2));
+    if (r1 == 0 && r2 == 0) continue;
+    std::printf("%-34s %12.3g %12.3g %10.2f\n", row[1], r1, r2, r1 > 0 ? r2 / r1 : 0.0);
+  }
+  for (int t : {1, 2}) {
+    const double f = rate(get("BM_fused", t));
+    const double p = rate(get("BM_plain_fused", t)), ref = rate(get("BM_reference_loop", t));
+    if (f > 0 && p > 0 && ref > 0)
+      std::printf("ratio, %d thread%s: RHS alone / plain fused loop %.2f, / textbook loop %.2f\n", t, t > 1 ? "s" : "",
+                  f / p, f / ref);
+  }
+  for (int t : {1, 2}) {
+    const Collector::Result* w = get("BM_whole_run", t);
+    const Collector::Result* k = get("BM_fused", t);
+    if (!w) continue;
+    const auto& C = w->counters;
+    const double evals = C.at("rhs_evaluations").value, step = C.at("stepping_s").value;
+    std::printf("whole run, %d thread%s: pdlab run %.2f s wall (setup %.2f s, stepping %.2f s), %.3g bond updates/s "
+                "over the stepping", t, t > 1 ? "s" : "", C.at("process_wall_s").value, C.at("setup_s").value, step,
+                C.at("bond_updates_per_s").value);
+    if (k) std::printf("; kernel %.2f s, framework %.1f%% of the stepping", evals * k->seconds,
+                       100.0 * (1.0 - evals * k->seconds / step));
+    std::printf("\n");
+    const double bonds = C.at("bonds").value, rss = C.at("peak_rss_bytes").value;
+    if (t == 1)
+      std::printf("memory: peak RSS of pdlab run %.1f MiB = %.1f B per directed bond (all arrays, %.0f bonds); the "
+                  "mixed loop streams 8 B per directed bond (float kf + float threshold)\n",
+                  rss / 1048576.0, rss / bonds, bonds);
+  }
 }
 
 }  // namespace
 
+// BM_whole_run first: a forked child records its parent's resident memory as its own peak
+// (Linux counts the old address space at exec), so it runs before any plate is built here.
+BENCHMARK(BM_whole_run)->Arg(1)->Arg(2)->UseManualTime()->Iterations(1)->Unit(benchmark::kSecond);
+BENCHMARK(BM_fused)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_rhs)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_rhs_double)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_rhs_avx2)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_rhs_scalar)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_fused)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_fused_double)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_energy)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_plain_fused)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_reference_loop)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_run)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
-BENCHMARK_MAIN();
+
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  Collector c;
+  benchmark::RunSpecifiedBenchmarks(&c);
+  print_summary(c);
+  benchmark::Shutdown();
+  return 0;
+}

@@ -246,3 +246,30 @@ TEST_CASE("precision: rousseau_single in mixed precision matches an all-double r
   CHECK(*mixed.initiation == *dbl.initiation);  // the same step lands on the same time (t = n dt)
   CHECK(frac < 0.005);
 }
+
+TEST_CASE("energy: the mixed strain energy density matches the double one to 1e-5 and is the same on every ISA") {
+  // W_i = sum_j c s^2 |xi| beta V_j / 4 (model-notes sec. 1) in both; the mixed loop evaluates s
+  // in float without cancellation, so W differs from double by float rounding (~1e-7 relative).
+  register_builtin_plugins();
+  const Outcome moved = run_plate("precision = \"double\"", 2);  // a deformed, cracked state
+  const auto density = [&](const std::string& params) {
+    System S(load_experiment_text(cracked_plate(params), "perf_plate.toml"));
+    S.state = moved.state;
+    S.bonds.broken = moved.broken;
+    for (size_t k = 0; k < S.bonds.size(); ++k)
+      if (moved.broken[k]) S.bonds.kf[k] = 0.0;
+    std::vector<double> W;
+    S.strain_energy_density(W);
+    return W;
+  };
+  const std::vector<double> ref = density("precision = \"double\"");
+  const std::vector<double> scalar = density("simd = \"scalar\"");
+  double wmax = 0, worst = 0;
+  for (double w : ref) wmax = std::max(wmax, w);
+  REQUIRE(wmax > 0);
+  for (size_t i = 0; i < ref.size(); ++i) worst = std::max(worst, std::abs(scalar[i] - ref[i]) / wmax);
+  MESSAGE(fmt::format("mixed vs double strain energy density: largest difference {:.2e} of max W", worst));
+  CHECK(worst < 1e-5);
+  for (const char* simd : {"avx2", "avx512"})
+    if (isa_available(simd)) CHECK(same_bits(density(fmt::format("simd = \"{}\"", simd)), scalar));
+}

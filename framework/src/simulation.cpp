@@ -305,10 +305,17 @@ RunResult run_experiment(const ExperimentConfig& cfg, const RunOptions& opt) {
     last_power = p, last_t = t;
     for (auto& pr : probes)
       if (!pr.arrival && std::hypot(v[2 * pr.index], v[2 * pr.index + 1]) > pr.spec.threshold) pr.arrival = t;
-    int bad = 0;
+    // Non-finite <=> all exponent bits set: on the high 32-bit word, (hi & 0x7ff00000) + 0x00100000
+    // carries into bit 31 exactly then. Integer operations, so the loop vectorises (std::isfinite
+    // does not at the baseline x86-64 target, and cost 4% of a run).
+    uint32_t bad = 0;
     const double* y = S.state.data();
 #pragma omp parallel for schedule(static) reduction(| : bad)
-    for (long k = 0; k < n2; ++k) bad |= !std::isfinite(y[k]);
+    for (long k = 0; k < n2; ++k) {
+      uint64_t b;
+      std::memcpy(&b, y + k, sizeof b);
+      bad |= ((static_cast<uint32_t>(b >> 32) & 0x7ff00000u) + 0x00100000u) & 0x80000000u;
+    }
     if (bad)
       throw UnstableError(fmt::format("the state became non-finite (NaN or Inf) at step {}, t = {:.6g} s; likely cause: "
                                       "dt = {:.4g} s is above the stable step (estimate {:.4g} s), or a load too large for the grid",

@@ -13,7 +13,8 @@
 //     no-fail zones), from BondFamily's kf, rc2 and broken; from then on this plugin keeps both
 //     copies in step when bonds break.
 //   "double": the plain double loops below, the reference.
-// strain_energy_density and stiffness_sum are double in both.
+// strain_energy_density follows the precision (mixed: float per bond, summed in double);
+// stiffness_sum is double in both.
 #include <omp.h>
 
 #include <algorithm>
@@ -172,6 +173,10 @@ public:
   }
 
   void strain_energy_density(const double* u, double* W) const override {
+    if (mixed_) {  // the run's observers sample it at every history row: the vectorised loop
+      run_mixed(kern_.energy, u, W, nullptr, nullptr);
+      return;
+    }
     const BondFamily& B = *B_;
     const double* X = P_->x.data();
     const double* Y = P_->y.data();

@@ -36,7 +36,7 @@ inline double reduce16(double* s) {
 
 // ------------------------------------------------------------------ scalar (any x86-64)
 // One bond: d, and with Force its force f e into (sx, sy); returns whether it broke.
-template <bool Force, bool Break>
+template <bool Force, bool Break, bool Energy = false>
 inline void bond_scalar(const Rows& R, uint32_t i, uint32_t j, uint32_t p, uint32_t k, uint32_t pk, float uix,
                         float uiy, double& sx, double& sy, size_t& count, int* tip) {
   const float xx = R.xx[p], xy = R.xy[p];
@@ -48,7 +48,11 @@ inline void bond_scalar(const Rows& R, uint32_t i, uint32_t j, uint32_t p, uint3
     record_break(R, i, k, pk, count, tip);
     kf = 0.0f;
   }
-  if (Force) {
+  if (Force && Energy) {  // w = c s^2 |xi| beta V_j / 4 = kf |xi|^2 s^2 / 4, s = d / (|xi| r + |xi|^2)
+    const float r = std::sqrt(R.len2[p] + d);
+    const float q = d / std::fma(R.len[p], r, R.len2[p]);
+    sx += static_cast<double>(0.25f * kf * R.len2[p] * q * q);
+  } else if (Force) {
     const float r2 = R.len2[p] + d, r = std::sqrt(r2);
     const float f = kf * (d / std::fma(R.len[p], r, r2));
     sx += static_cast<double>(f * ex);
@@ -56,7 +60,7 @@ inline void bond_scalar(const Rows& R, uint32_t i, uint32_t j, uint32_t p, uint3
   }
 }
 
-template <bool Force, bool Break>
+template <bool Force, bool Break, bool Energy = false>
 size_t units_scalar(const Rows& R, uint32_t u0, uint32_t u1, double* a, int* tip) {
   size_t count = 0;
   for (uint32_t q = u0; q < u1; ++q) {
@@ -66,17 +70,19 @@ size_t units_scalar(const Rows& R, uint32_t u0, uint32_t u1, double* a, int* tip
         const uint32_t i = U.row0 + l, k0 = R.off[i];
         double sx = 0, sy = 0;
         for (uint32_t t = 0; t < U.nb; ++t)
-          bond_scalar<Force, Break>(R, i, i + R.dj[U.tpl + t], U.tpl + t, k0 + t, U.pbase + kLanes * t + l, R.ux[i],
+          bond_scalar<Force, Break, Energy>(R, i, i + R.dj[U.tpl + t], U.tpl + t, k0 + t, U.pbase + kLanes * t + l, R.ux[i],
                                     R.uy[i], sx, sy, count, tip);
-        if (Force) a[2 * i] = sx * R.inv_rho[i], a[2 * i + 1] = sy * R.inv_rho[i];
+        if (Energy) a[i] = sx;
+        else if (Force) a[2 * i] = sx * R.inv_rho[i], a[2 * i + 1] = sy * R.inv_rho[i];
       }
     } else {  // a single row: lanes
       const uint32_t i = U.row0, k0 = R.off[i];
       double sx[kLanes] = {}, sy[kLanes] = {};
       for (uint32_t b = 0; b < U.nb; ++b)
-        bond_scalar<Force, Break>(R, i, i + R.dj[U.tpl + b], U.tpl + b, k0 + b, U.pbase + b, R.ux[i], R.uy[i],
+        bond_scalar<Force, Break, Energy>(R, i, i + R.dj[U.tpl + b], U.tpl + b, k0 + b, U.pbase + b, R.ux[i], R.uy[i],
                                   sx[b % kLanes], sy[b % kLanes], count, tip);
-      if (Force) a[2 * i] = reduce16(sx) * R.inv_rho[i], a[2 * i + 1] = reduce16(sy) * R.inv_rho[i];
+      if (Energy) a[i] = reduce16(sx);
+      else if (Force) a[2 * i] = reduce16(sx) * R.inv_rho[i], a[2 * i + 1] = reduce16(sy) * R.inv_rho[i];
     }
   }
   return count;
@@ -94,6 +100,10 @@ PDLAB_AVX2 inline __m256 force_avx2(__m256 kf, __m256 d, __m256 len, __m256 len2
   const __m256 r2 = _mm256_add_ps(len2, d), r = _mm256_sqrt_ps(r2);
   return _mm256_mul_ps(kf, _mm256_div_ps(d, _mm256_fmadd_ps(len, r, r2)));
 }
+PDLAB_AVX2 inline __m256 energy_avx2(__m256 kf, __m256 d, __m256 len, __m256 len2) {
+  const __m256 q = _mm256_div_ps(d, _mm256_fmadd_ps(len, _mm256_sqrt_ps(_mm256_add_ps(len2, d)), len2));
+  return _mm256_mul_ps(_mm256_mul_ps(_mm256_mul_ps(_mm256_mul_ps(_mm256_set1_ps(0.25f), kf), len2), q), q);
+}
 // s[0] += lanes 0-3 of v, s[1] += lanes 4-7, in double.
 PDLAB_AVX2 inline void accumulate_avx2(__m256d* s, __m256 v) {
   s[0] = _mm256_add_pd(s[0], _mm256_cvtps_pd(_mm256_castps256_ps128(v)));
@@ -105,7 +115,7 @@ PDLAB_AVX2 inline __m256 clear_lanes_avx2(__m256 v, int bits) {
   return _mm256_and_ps(v, _mm256_castsi256_ps(_mm256_cmpeq_epi32(hit, _mm256_setzero_si256())));
 }
 
-template <bool Force, bool Break>
+template <bool Force, bool Break, bool Energy = false>
 PDLAB_AVX2 void group_avx2(const Rows& R, const Unit& U, double* a, int* tip, size_t& count) {
   for (uint32_t h = 0; h < 2 && 8 * h < U.nrows; ++h) {  // rows row0 + 8h ... + 7
     const uint32_t i0 = U.row0 + 8 * h;
@@ -127,7 +137,9 @@ PDLAB_AVX2 void group_avx2(const Rows& R, const Unit& U, double* a, int* tip, si
           kf = clear_lanes_avx2(kf, brk);
         }
       }
-      if (Force) {
+      if (Energy) {
+        accumulate_avx2(sx, energy_avx2(kf, d, _mm256_set1_ps(R.len[p]), _mm256_set1_ps(R.len2[p])));
+      } else if (Force) {
         const __m256 f = force_avx2(kf, d, _mm256_set1_ps(R.len[p]), _mm256_set1_ps(R.len2[p]));
         accumulate_avx2(sx, _mm256_mul_ps(f, ex));
         accumulate_avx2(sy, _mm256_mul_ps(f, ey));
@@ -138,7 +150,8 @@ PDLAB_AVX2 void group_avx2(const Rows& R, const Unit& U, double* a, int* tip, si
       _mm256_store_pd(tx, sx[0]), _mm256_store_pd(tx + 4, sx[1]);
       _mm256_store_pd(ty, sy[0]), _mm256_store_pd(ty + 4, sy[1]);
       for (uint32_t l = 0; l < 8 && 8 * h + l < U.nrows; ++l)
-        a[2 * (i0 + l)] = tx[l] * R.inv_rho[i0 + l], a[2 * (i0 + l) + 1] = ty[l] * R.inv_rho[i0 + l];
+        if (Energy) a[i0 + l] = tx[l];
+        else a[2 * (i0 + l)] = tx[l] * R.inv_rho[i0 + l], a[2 * (i0 + l) + 1] = ty[l] * R.inv_rho[i0 + l];
     }
   }
 }
@@ -150,7 +163,7 @@ PDLAB_AVX2 inline double hsum_avx2(__m256d a0, __m256d a1, __m256d a2, __m256d a
   return _mm_cvtsd_f64(_mm_add_sd(t2, _mm_unpackhi_pd(t2, t2)));
 }
 
-template <bool Force, bool Break>
+template <bool Force, bool Break, bool Energy = false>
 PDLAB_AVX2 void single_avx2(const Rows& R, const Unit& U, double* a, int* tip, size_t& count) {
   const uint32_t i = U.row0, k0 = R.off[i];
   const __m256 uix = _mm256_set1_ps(R.ux[i]), uiy = _mm256_set1_ps(R.uy[i]);
@@ -178,26 +191,30 @@ PDLAB_AVX2 void single_avx2(const Rows& R, const Unit& U, double* a, int* tip, s
         kf = clear_lanes_avx2(kf, brk);
       }
     }
-    if (Force) {
+    if (Energy) {
+      accumulate_avx2(s + 2 * h, energy_avx2(kf, d, _mm256_load_ps(R.len + p), _mm256_load_ps(R.len2 + p)));
+    } else if (Force) {
       const __m256 f = force_avx2(kf, d, _mm256_load_ps(R.len + p), _mm256_load_ps(R.len2 + p));
       accumulate_avx2(s + 2 * h, _mm256_mul_ps(f, ex));
       accumulate_avx2(s + 4 + 2 * h, _mm256_mul_ps(f, ey));
     }
   }
-  if (Force) {
+  if (Energy) {
+    a[i] = hsum_avx2(s[0], s[1], s[2], s[3]);
+  } else if (Force) {
     a[2 * i] = hsum_avx2(s[0], s[1], s[2], s[3]) * R.inv_rho[i];
     a[2 * i + 1] = hsum_avx2(s[4], s[5], s[6], s[7]) * R.inv_rho[i];
   }
 }
 
-template <bool Force, bool Break>
+template <bool Force, bool Break, bool Energy = false>
 PDLAB_AVX2 size_t units_avx2(const Rows& R, uint32_t u0, uint32_t u1, double* a, int* tip) {
   size_t count = 0;
   for (uint32_t q = u0; q < u1; ++q) {
     if (R.units[q].nrows > 0)
-      group_avx2<Force, Break>(R, R.units[q], a, tip, count);
+      group_avx2<Force, Break, Energy>(R, R.units[q], a, tip, count);
     else
-      single_avx2<Force, Break>(R, R.units[q], a, tip, count);
+      single_avx2<Force, Break, Energy>(R, R.units[q], a, tip, count);
   }
   return count;
 }
@@ -213,13 +230,17 @@ PDLAB_AVX512 inline __m512 force_avx512(__m512 kf, __m512 d, __m512 len, __m512 
   const __m512 r2 = _mm512_add_ps(len2, d), r = _mm512_sqrt_ps(r2);
   return _mm512_mul_ps(kf, _mm512_div_ps(d, _mm512_fmadd_ps(len, r, r2)));
 }
+PDLAB_AVX512 inline __m512 energy_avx512(__m512 kf, __m512 d, __m512 len, __m512 len2) {
+  const __m512 q = _mm512_div_ps(d, _mm512_fmadd_ps(len, _mm512_sqrt_ps(_mm512_add_ps(len2, d)), len2));
+  return _mm512_mul_ps(_mm512_mul_ps(_mm512_mul_ps(_mm512_mul_ps(_mm512_set1_ps(0.25f), kf), len2), q), q);
+}
 // s[0] += lanes 0-7 of v, s[1] += lanes 8-15, in double.
 PDLAB_AVX512 inline void accumulate_avx512(__m512d* s, __m512 v) {
   s[0] = _mm512_add_pd(s[0], _mm512_cvtps_pd(_mm512_castps512_ps256(v)));
   s[1] = _mm512_add_pd(s[1], _mm512_cvtps_pd(_mm256_castpd_ps(_mm512_extractf64x4_pd(_mm512_castps_pd(v), 1))));
 }
 
-template <bool Force, bool Break>
+template <bool Force, bool Break, bool Energy = false>
 PDLAB_AVX512 void group_avx512(const Rows& R, const Unit& U, double* a, int* tip, size_t& count) {
   const uint32_t i0 = U.row0;
   const __m512 uix = _mm512_loadu_ps(R.ux + i0), uiy = _mm512_loadu_ps(R.uy + i0);
@@ -240,7 +261,9 @@ PDLAB_AVX512 void group_avx512(const Rows& R, const Unit& U, double* a, int* tip
         kf = _mm512_maskz_mov_ps(static_cast<__mmask16>(~brk), kf);
       }
     }
-    if (Force) {
+    if (Energy) {
+      accumulate_avx512(sx, energy_avx512(kf, d, _mm512_set1_ps(R.len[p]), _mm512_set1_ps(R.len2[p])));
+    } else if (Force) {
       const __m512 f = force_avx512(kf, d, _mm512_set1_ps(R.len[p]), _mm512_set1_ps(R.len2[p]));
       accumulate_avx512(sx, _mm512_mul_ps(f, ex));
       accumulate_avx512(sy, _mm512_mul_ps(f, ey));
@@ -251,7 +274,8 @@ PDLAB_AVX512 void group_avx512(const Rows& R, const Unit& U, double* a, int* tip
     _mm512_store_pd(tx, sx[0]), _mm512_store_pd(tx + 8, sx[1]);
     _mm512_store_pd(ty, sy[0]), _mm512_store_pd(ty + 8, sy[1]);
     for (uint32_t l = 0; l < U.nrows; ++l)
-      a[2 * (i0 + l)] = tx[l] * R.inv_rho[i0 + l], a[2 * (i0 + l) + 1] = ty[l] * R.inv_rho[i0 + l];
+      if (Energy) a[i0 + l] = tx[l];
+      else a[2 * (i0 + l)] = tx[l] * R.inv_rho[i0 + l], a[2 * (i0 + l) + 1] = ty[l] * R.inv_rho[i0 + l];
   }
 }
 
@@ -263,7 +287,7 @@ PDLAB_AVX512 inline double hsum_avx512(__m512d lo, __m512d hi) {
   return _mm_cvtsd_f64(_mm_add_sd(t2, _mm_unpackhi_pd(t2, t2)));
 }
 
-template <bool Force, bool Break>
+template <bool Force, bool Break, bool Energy = false>
 PDLAB_AVX512 void single_avx512(const Rows& R, const Unit& U, double* a, int* tip, size_t& count) {
   const uint32_t i = U.row0, k0 = R.off[i];
   const __m512 uix = _mm512_set1_ps(R.ux[i]), uiy = _mm512_set1_ps(R.uy[i]);
@@ -287,26 +311,30 @@ PDLAB_AVX512 void single_avx512(const Rows& R, const Unit& U, double* a, int* ti
         kf = _mm512_maskz_mov_ps(static_cast<__mmask16>(~brk), kf);
       }
     }
-    if (Force) {
+    if (Energy) {
+      accumulate_avx512(sx, energy_avx512(kf, d, _mm512_load_ps(R.len + p), _mm512_load_ps(R.len2 + p)));
+    } else if (Force) {
       const __m512 f = force_avx512(kf, d, _mm512_load_ps(R.len + p), _mm512_load_ps(R.len2 + p));
       accumulate_avx512(sx, _mm512_mul_ps(f, ex));
       accumulate_avx512(sy, _mm512_mul_ps(f, ey));
     }
   }
-  if (Force) {
+  if (Energy) {
+    a[i] = hsum_avx512(sx[0], sx[1]);
+  } else if (Force) {
     a[2 * i] = hsum_avx512(sx[0], sx[1]) * R.inv_rho[i];
     a[2 * i + 1] = hsum_avx512(sy[0], sy[1]) * R.inv_rho[i];
   }
 }
 
-template <bool Force, bool Break>
+template <bool Force, bool Break, bool Energy = false>
 PDLAB_AVX512 size_t units_avx512(const Rows& R, uint32_t u0, uint32_t u1, double* a, int* tip) {
   size_t count = 0;
   for (uint32_t q = u0; q < u1; ++q) {
     if (R.units[q].nrows > 0)
-      group_avx512<Force, Break>(R, R.units[q], a, tip, count);
+      group_avx512<Force, Break, Energy>(R, R.units[q], a, tip, count);
     else
-      single_avx512<Force, Break>(R, R.units[q], a, tip, count);
+      single_avx512<Force, Break, Energy>(R, R.units[q], a, tip, count);
   }
   return count;
 }
@@ -341,11 +369,11 @@ const char* isa_name(Isa isa) {
 
 Kernels kernels(Isa isa) {
   switch (isa) {
-    case Isa::Avx512: return {units_avx512<true, false>, units_avx512<false, true>, units_avx512<true, true>};
-    case Isa::Avx2: return {units_avx2<true, false>, units_avx2<false, true>, units_avx2<true, true>};
+    case Isa::Avx512: return {units_avx512<true, false>, units_avx512<false, true>, units_avx512<true, true>, units_avx512<true, false, true>};
+    case Isa::Avx2: return {units_avx2<true, false>, units_avx2<false, true>, units_avx2<true, true>, units_avx2<true, false, true>};
     case Isa::Scalar: break;
   }
-  return {units_scalar<true, false>, units_scalar<false, true>, units_scalar<true, true>};
+  return {units_scalar<true, false>, units_scalar<false, true>, units_scalar<true, true>, units_scalar<true, false, true>};
 }
 
 }  // namespace pdlab::bondk

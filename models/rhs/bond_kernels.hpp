@@ -88,12 +88,14 @@ struct Rows {
 
 // Units [u0, u1). Force: a[2i], a[2i+1] = sum_j f e / rho_i for their rows; Break: bonds with
 // d > thr break (kf = 0, thr = inf, broken = 1, kf_double = 0), and with Force they carry no force
-// in this pass. Returns the number of directed bonds broken; sets *tip when a near-tip row lost one.
+// in this pass. Energy (the `energy` loop): a[i] = W_i = sum_j kf |xi|^2 s^2 / 4 (the strain energy
+// density, c s^2 |xi| beta V_j / 4 per bond), s = d / (|xi| r + |xi|^2) in float, summed in double.
+// Returns the number of directed bonds broken; sets *tip when a near-tip row lost one.
 using UnitsFn = size_t (*)(const Rows& R, uint32_t u0, uint32_t u1, double* a, int* tip);
 
 enum class Isa { Scalar, Avx2, Avx512 };
 struct Kernels {
-  UnitsFn force = nullptr, brk = nullptr, fused = nullptr;
+  UnitsFn force = nullptr, brk = nullptr, fused = nullptr, energy = nullptr;
 };
 bool isa_supported(Isa isa);
 Isa best_isa();
