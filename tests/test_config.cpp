@@ -609,6 +609,11 @@ TEST_CASE("config: unknown methods and plugin choices are refused, listing the v
   }
 }
 
+TEST_CASE("config: an energy bound below 1 (which every run would exceed at its first sample) is refused") {
+  const std::string t = edit(kBase, "dt = 0.02e-6\n", "dt = 0.02e-6\nenergy_bound = 0.5\n");
+  expect_error(t, "time.energy_bound", line_of(t, "energy_bound"), {"expected a multiple >= 1 of the work done by loads, got 0.5"});
+}
+
 TEST_CASE("config: conflicting keys are refused") {
   SUBCASE("both m and horizon") {
     const std::string t = edit(kBase, "m = 3\n", "m = 3\nhorizon = 3.0e-3\n");

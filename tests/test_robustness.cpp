@@ -19,7 +19,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -395,6 +397,45 @@ TEST_CASE("robustness: a full device or an impossible folder gives a clear error
     CHECK(x.find("snapshot_000") != std::string::npos);
     CHECK(x.find("snapshot_001") == std::string::npos);  // the index never names the broken snapshot
   }
+}
+
+TEST_CASE("robustness: a numerical fault stops the run at once: exit 3, step, time and cause named, last_good.h5, no bad data") {
+  TempDir tmp("fault");
+  const fs::path o = tmp / "o";
+  std::vector<std::string> args = {"run", kCase, "-q", "--no-plots", "-o", o.string(), "--set", "time.allow_unstable=true",
+                                   "--set", "model.fracture=false"};
+  std::string expect;
+  SUBCASE("NaN/Inf: dt = 7 x the stable estimate, no history sample before the overflow") {
+    for (const char* a : {"time.dt=2e-6", "time.end=1e-3", "output.history_interval=1e-3", "output.snapshots=[0.0]"})
+      args.insert(args.end(), {"--set", a});
+    expect = "pdlab: unstable: the state became non-finite (NaN or Inf) at step ";
+  }
+  SUBCASE("energy above 10 x the work of the loads: dt = 1.45 x the stable estimate") {
+    args.insert(args.end(), {"--set", "time.dt=4e-7"});
+    expect = "pdlab: unstable: total energy ";
+  }
+  CHECK(run_pdlab(args, tmp.path) == kExitUnstable);
+  const auto err = lines(read_text(tmp / "stderr.txt"));
+  CAPTURE(read_text(tmp / "stderr.txt"));
+  REQUIRE(err.size() == 1);
+  CHECK(err[0].rfind(expect, 0) == 0);
+  for (const char* part : {"step ", "t = ", "likely cause: dt = ", "is above the stable step (estimate 2.75e-07 s)", "last_good.h5"})
+    CHECK(err[0].find(part) != std::string::npos);
+  const auto s = nlohmann::json::parse(read_text(o / "summary.json"));
+  CHECK(s["status"] == "unstable");
+  // Everything written holds finite numbers only: the snapshots before the fault, the history
+  // rows, and the last good state.
+  for (const fs::path f : {o / "fields.h5", o / "last_good.h5"}) {
+    const auto d = h5_datasets(f);
+    CHECK(d.size() >= 2);
+    for (const auto& [name, v] : d) {
+      CAPTURE(name);
+      CHECK(std::count_if(v.begin(), v.end(), [](double x) { return !std::isfinite(x); }) == 0);
+    }
+  }
+  const std::string h = read_text(o / "history.csv");
+  CHECK(h.find("nan") == std::string::npos);
+  CHECK(h.find("inf") == std::string::npos);
 }
 
 TEST_CASE("robustness: every fuzzer-found input in tests/fuzz/regressions loads or gives an InputError") {

@@ -345,6 +345,10 @@ static ExperimentConfig build(const toml::table& root, const std::string& file) 
     if (c.time.dt && c.time.end / *c.time.dt > 1e9) s.fail("dt", "more than 1e9 steps: dt is too small for this end time");
     c.time.allow_unstable = s.boolean("allow_unstable", false);
     c.time.energy_bound = s.positive("energy_bound", 10.0, "a positive multiple of the work done by loads");
+    // K + U never exceeds the work of the loads plus the initial energy in exact arithmetic, so a
+    // bound below 1 would stop every run at its first sample.
+    if (c.time.energy_bound < 1)
+      s.fail("energy_bound", fmt::format("expected a multiple >= 1 of the work done by loads, got {}", c.time.energy_bound));
     s.finish();
   }
   {  // [output]

@@ -165,6 +165,10 @@ RunResult run_experiment(const ExperimentConfig& cfg, const RunOptions& opt) {
     throw InputError(cfg.file, cfg.time.dt_line, "time.dt",
                      fmt::format("expected dt at most the stable estimate {:.4g} s (Silling & Askari 2005), got {:.4g}; "
                                  "set time.allow_unstable = true to run anyway", stable, dt));
+  // The likely cause a fault message names: the step when it is above the stable estimate.
+  const std::string cause = dt > stable ? fmt::format("dt = {:.4g} s is above the stable step (estimate {:.4g} s)", dt, stable)
+                                        : fmt::format("a load too large for the grid (dt = {:.4g} s is within the stable "
+                                                      "estimate {:.4g} s)", dt, stable);
   const auto* integ_info = Registry<Integrator>::instance().find(cfg.time.integrator);
   std::unique_ptr<Integrator> integ = integ_info->make(cfg.time.params);
   const bool ckpt_on = opt.checkpoint_interval >= 0;
@@ -317,9 +321,8 @@ RunResult run_experiment(const ExperimentConfig& cfg, const RunOptions& opt) {
       bad |= ((static_cast<uint32_t>(b >> 32) & 0x7ff00000u) + 0x00100000u) & 0x80000000u;
     }
     if (bad)
-      throw UnstableError(fmt::format("the state became non-finite (NaN or Inf) at step {}, t = {:.6g} s; likely cause: "
-                                      "dt = {:.4g} s is above the stable step (estimate {:.4g} s), or a load too large for the grid",
-                                      step, t, dt, stable), step, t);
+      throw UnstableError(fmt::format("the state became non-finite (NaN or Inf) at step {}, t = {:.6g} s; likely cause: {}",
+                                      step, t, cause), step, t);
     // Only a state that passed the fault check is checkpointed or interrupted at.
     if (g_stop_signal) throw Interrupted{static_cast<int>(g_stop_signal)};
     if (ckpt_on && std::chrono::duration<double>(Clock::now() - last_ckpt).count() >= opt.checkpoint_interval) {
@@ -421,9 +424,9 @@ RunResult run_experiment(const ExperimentConfig& cfg, const RunOptions& opt) {
       const double K = S.kinetic_energy(), U = S.strain_energy();
       const double bound = cfg.time.energy_bound * std::max({work, e_floor_ref, 1e-30});
       if (K + U > bound)
-        throw UnstableError(fmt::format("total energy {:.4g} J exceeds {} x the work done by loads ({:.4g} J) at t = {:.6g} s; "
-                                        "likely cause: dt = {:.4g} s is above the stable step (estimate {:.4g} s)",
-                                        K + U, cfg.time.energy_bound, work, t, dt, stable), integ->steps(), t);
+        throw UnstableError(fmt::format("total energy {:.4g} J exceeds {} x the work done by loads ({:.4g} J) at step {}, "
+                                        "t = {:.6g} s; likely cause: {}",
+                                        K + U, cfg.time.energy_bound, work, integ->steps(), t, cause), integ->steps(), t);
       good_state = S.state;
       good_t = t;
       good_step = integ->steps();
