@@ -478,6 +478,34 @@ TEST_CASE("pre-cracks: an 8 x 8 grid, m = 2, crack x = 4 from y = 0 to 4 removes
   CHECK(removed(sys) == expect);
 }
 
+TEST_CASE("pre-cracks: a crack exactly through a column of points cuts as many bonds as one between columns") {
+  // Points at half-integers. A crack on x = 3.5 runs through a column of points: with a strict
+  // side test that column kept every bond (found by the validation suite at dx = 0.4 mm, where
+  // x = 91 mm is a grid column). Half-open sides put the column on one side, so the cut set is a
+  // translate of the one of a crack between columns (x = 3 or x = 4). The cracks cross the whole
+  // plate (y = 0 to 8), so that no bond meets a crack end, where touching rules differ. Hand
+  // count for x = 4, bonds up to length 2: per row (3.5 -> 4.5), (2.5 -> 4.5), (3.5 -> 5.5), 8 rows
+  // x 3 = 24 pairs; diagonals (3.5, r + 0.5) <-> (4.5, r + 1.5) and the mirror, r = 0..6: 14 pairs.
+  // 38 pairs = 76 directed bonds.
+  Plate p;
+  p.length = p.width = 8.0;
+  p.dx = 1.0;
+  p.m = 2;
+  p.partial_volume = false;
+  p.E = 1.0, p.rho = 1.0, p.G0 = 1.0;
+  const auto cut = [&](double x) {
+    Plate q = p;
+    q.extra = fmt::format("[[crack]]\nfrom = [{0}, 0.0]\nto = [{0}, 8.0]\n", x);
+    System sys(q.config());
+    const BondFamily& B = sys.bonds;
+    for (size_t k = 0; k < B.size(); ++k) REQUIRE(B.broken[k] == B.broken[B.twin[k]]);
+    return sys.precrack_bonds;
+  };
+  CHECK(cut(4.0) == 76);
+  CHECK(cut(3.0) == 76);
+  CHECK(cut(3.5) == 76);
+}
+
 TEST_CASE("pre-cracks: oblique and intersecting cracks remove exactly the crossing bonds (independent test)") {
   Plate p;
   p.length = 12.0;

@@ -89,9 +89,13 @@ static double orient(double ax, double ay, double bx, double by, double cx, doub
 bool segments_cross(double px, double py, double qx, double qy, double ax, double ay, double bx, double by) {
   const double o1 = orient(px, py, qx, qy, ax, ay), o2 = orient(px, py, qx, qy, bx, by);
   const double o3 = orient(ax, ay, bx, by, px, py), o4 = orient(ax, ay, bx, by, qx, qy);
-  // Bond endpoints (a, b) strictly on opposite sides of the crack line, and the crack's ends
-  // on opposite sides of (or on) the bond line.
-  return o1 * o2 < 0 && o3 * o4 <= 0;
+  // Bond endpoints (a, b) on opposite sides of the crack line, and the crack's ends on opposite
+  // sides of (or on) the bond line. The sides are half-open: a point exactly on the crack line
+  // counts as the negative side, so a crack through a row of points cuts that row from its
+  // positive neighbours (the row is not left fully bonded, as a strict test would leave it), and
+  // the classification is per point, the same for a bond and its twin.
+  const bool a_pos = o1 > 0, b_pos = o2 > 0;
+  return a_pos != b_pos && o3 * o4 <= 0;
 }
 
 }  // namespace pdlab

@@ -21,7 +21,8 @@ double partial_volume_factor(double r, double d, double dx, bool enabled);
 // The search radius that covers every neighbour with a non-zero factor.
 double search_radius(double d, double dx, bool partial_volume);
 
-// Do segments (p, q) and (a, b) cross? A bond that touches the crack segment counts.
+// Does bond (a, b) cross crack segment (p, q)? A crack end on the bond counts; a bond end exactly
+// on the crack line counts as lying on the line's negative side (orient(p, q, .) <= 0).
 bool segments_cross(double px, double py, double qx, double qy, double ax, double ay, double bx, double by);
 
 }  // namespace pdlab
