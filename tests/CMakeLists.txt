@@ -33,14 +33,16 @@ pdlab_test_plugin(plugin_geometric plugins_good ${PROJECT_SOURCE_DIR}/examples/o
 set_target_properties(plugin_geometric PROPERTIES OUTPUT_NAME geometric)
 pdlab_test_plugin(plugin_other_version plugins_bad plugins/other_version.cpp)
 pdlab_test_plugin(plugin_duplicate plugins_bad plugins/duplicate.cpp)
+pdlab_test_plugin(plugin_other_abi plugins_bad plugins/other_abi.cpp)
 # docs/plugins.md's in-tree walkthrough plugins, built as one library so that the doc's code is checked.
 pdlab_test_plugin(plugin_walkthrough plugins_walkthrough plugins/walkthrough.cpp plugins/walkthrough/power_cone.cpp
                   plugins/walkthrough/minimum.cpp plugins/walkthrough/symplectic_euler.cpp)
 pdlab_test(test_plugins plugins test_plugins.cpp)
-add_dependencies(test_plugins plugin_geometric plugin_other_version plugin_duplicate plugin_walkthrough)
+add_dependencies(test_plugins plugin_geometric plugin_other_version plugin_other_abi plugin_duplicate plugin_walkthrough)
 target_compile_definitions(test_plugins PRIVATE PDLAB_GEOMETRIC_PLUGIN="$<TARGET_FILE:plugin_geometric>"
                            PDLAB_OTHER_VERSION_PLUGIN="$<TARGET_FILE:plugin_other_version>"
                            PDLAB_DUPLICATE_PLUGIN="$<TARGET_FILE:plugin_duplicate>"
+                           PDLAB_OTHER_ABI_PLUGIN="$<TARGET_FILE:plugin_other_abi>"
                            PDLAB_WALKTHROUGH_PLUGIN="$<TARGET_FILE:plugin_walkthrough>")
 # The out-of-tree recipe end to end: cmake --install this build into a temporary prefix, build
 # examples/out_of_tree_plugin against it with find_package(pdlab), run it with --plugin.

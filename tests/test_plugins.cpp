@@ -2,7 +2,7 @@
 // loader of plugin libraries from outside the tree (plugin_loader.hpp): what it accepts, where
 // the loaded names show (pdlab list, describe, a run), and every refusal: a missing file, a file
 // that is not a shared library, a shared library without pdlab's entry points, a plugin built
-// against another pdlab, and a name that is already taken. Refusals are input errors: exit 2 and
+// against another pdlab version or plugin interface, and a name that is already taken. Refusals are input errors: exit 2 and
 // one line naming the file.
 #include <dlfcn.h>
 #include <link.h>
@@ -277,6 +277,7 @@ TEST_CASE("plugins: load_plugin refuses what is not a pdlab plugin of this versi
       {(tmp / "notes.so").string(), "not a shared library"},
       {system_library(), "not a pdlab plugin: it does not export pdlab_plugin_abi()"},
       {PDLAB_OTHER_VERSION_PLUGIN, "built against \"pdlab 0.0.0-other plugin-abi 1\""},
+      {PDLAB_OTHER_ABI_PLUGIN, fmt::format("built against \"pdlab {} plugin-abi 0\"", PDLAB_VERSION)},
       {PDLAB_DUPLICATE_PLUGIN, "a bond plugin named \"average\" is already registered"},
       {tmp.path.string(), "is a folder, not a plugin file"},
   };
@@ -357,6 +358,8 @@ TEST_CASE("plugins: pdlab refuses bad plugin files with exit 2 and one line nami
     c.refused(fmt::format("{} --plugin {}", sub, quote(PDLAB_OTHER_VERSION_PLUGIN)), PDLAB_OTHER_VERSION_PLUGIN,
               fmt::format("built against \"pdlab 0.0.0-other plugin-abi 1\", but this is \"pdlab {} plugin-abi 1\"",
                           PDLAB_VERSION));
+    c.refused(fmt::format("{} --plugin {}", sub, quote(PDLAB_OTHER_ABI_PLUGIN)), PDLAB_OTHER_ABI_PLUGIN,
+              fmt::format("built against \"pdlab {0} plugin-abi 0\", but this is \"pdlab {0} plugin-abi 1\"", PDLAB_VERSION));
     c.refused(fmt::format("{} --plugin {}", sub, quote(PDLAB_DUPLICATE_PLUGIN)), PDLAB_DUPLICATE_PLUGIN,
               "a bond plugin named \"average\" is already registered");
     // The same through the environment variable, which the message names as the origin.
