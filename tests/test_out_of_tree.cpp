@@ -7,7 +7,8 @@
 // midpoint, sqrt(E(y_i) E(y_j)) = E((y_i + y_j)/2), so the out-of-tree "geometric" rule must give
 // the same run as the built-in "midpoint" rule, while the built-in "average" rule, larger by
 // cosh(beta (y_j - y_i)/2) on every bond, must give a shorter stable step, within the bound that
-// factor puts on it.
+// factor puts on it. Both stable steps are also computed by hand from the documented formulas
+// (conical micromodulus, partial volumes), with E_b = sqrt(E_A E_B) and (E_A + E_B)/2.
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -60,6 +61,36 @@ void step(const std::string& what, const std::string& cmd, const fs::path& log) 
   const int rc = shell(fmt::format("{} > {} 2>&1 < /dev/null", cmd, quote(log)));
   INFO(what << ": " << cmd << "\n" << read_text(log));
   REQUIRE(rc == 0);
+}
+
+// The Silling-Askari stable step of example.toml's plate, by hand from the documented formulas, for
+// a bond rule `Eb(E_i, E_j)`: dt = min_i sqrt(2 rho / sum_j V_j c_ij / |xi_ij|) with the conical
+// micromodulus c = 36 E_b / (pi h delta^3) (1 - |xi|/delta) (Ha & Bobaru 2010), V_j = dx^2 h and
+// the partial-volume factor of docs/experiment-format.md; the plate (20 x 10 mm, dx = 0.5 mm,
+// m = 3, rho = 2000 kg/m^3) graded exponentially along y from E0 = 5 GPa to E1 = 200 GPa, the
+// values at the cell centres. h cancels.
+template <class Rule>
+double stable_dt_by_hand(Rule Eb) {
+  const double dx = 0.5e-3, delta = 3 * dx, W = 0.010, rho = 2000.0, pi = 3.14159265358979323846;
+  const int nx = 40, ny = 20, reach = 4;
+  auto E = [&](int j) { return 5.0e9 * std::exp(std::log(200.0e9 / 5.0e9) * ((j + 0.5) * dx / W)); };
+  double dt = 1e300;
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) {
+      double sum = 0;
+      for (int dj = -reach; dj <= reach; ++dj)
+        for (int di = -reach; di <= reach; ++di) {
+          const int I = i + di, J = j + dj;
+          if ((di == 0 && dj == 0) || I < 0 || I >= nx || J < 0 || J >= ny) continue;
+          const double r = dx * std::sqrt(double(di * di + dj * dj));
+          const double beta = r <= delta - dx / 2 ? 1.0 : r < delta + dx / 2 ? (delta + dx / 2 - r) / dx : 0.0;
+          if (beta <= 0) continue;
+          const double c = 36.0 * Eb(E(j), E(J)) / (pi * delta * delta * delta) * (1.0 - std::min(r, delta) / delta);
+          sum += dx * dx * c * beta / r;
+        }
+      dt = std::min(dt, std::sqrt(2.0 * rho / sum));
+    }
+  return dt;
 }
 
 }  // namespace
@@ -126,6 +157,14 @@ TEST_CASE("out-of-tree plugin: install pdlab, build the example with find_packag
   CHECK(dtg == doctest::Approx(dtm).epsilon(1e-12));
   CHECK(Wg == doctest::Approx(Wm).epsilon(1e-9));
   CHECK(double(geo.at("energy").at("external_work")) == doctest::Approx(double(mid.at("energy").at("external_work"))).epsilon(1e-9));
+
+  // The plugin's E_b = sqrt(E_A E_B) is what the bonds get: the stable step by hand with that
+  // rule, and with the arithmetic mean for "average".
+  const double dtg_hand = stable_dt_by_hand([](double a, double b) { return std::sqrt(a * b); });
+  const double dta_hand = stable_dt_by_hand([](double a, double b) { return 0.5 * (a + b); });
+  MESSAGE(fmt::format("stable dt by hand: geometric {:.6e} s, average {:.6e} s", dtg_hand, dta_hand));
+  CHECK(dtg == doctest::Approx(dtg_hand).epsilon(1e-10));
+  CHECK(dta == doctest::Approx(dta_hand).epsilon(1e-10));
 
   // average / geometric = cosh(beta dy / 2) per bond, between 1 (bonds along x) and cosh(beta D / 2),
   // D = horizon + dx/2 the longest bond (partial volumes reach that far), beta = ln(E1/E0) / W.
