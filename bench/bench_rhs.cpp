@@ -30,6 +30,7 @@
 #include <fstream>
 #include <limits>
 #include <map>
+#include <stdexcept>
 #include <memory>
 #include <random>
 #include <string>
@@ -192,46 +193,73 @@ void BM_reference_loop(benchmark::State& st) {
   count(st, static_cast<double>(B.size()));
 }
 
-// One `pdlab run` of the paper case with only summary.json asked for, as a child process.
+// `pdlab run` of the paper case with only summary.json asked for, as a child process: its wall
+// time, CPU time (wait4) and peak memory; `sets` are extra --set overrides.
+struct ChildRun {
+  double wall = 0, cpu = 0, maxrss = 0;
+  nlohmann::json summary;
+};
+ChildRun run_child(int threads, const std::string& out, const std::vector<std::string>& sets) {
+  const std::string t = std::to_string(threads);
+  std::vector<std::string> args = {PDLAB_EXE, "run", kExperiment, "-o", out, "-t", t, "-q", "--no-plots",
+                                   "--set", "output.snapshots=[]"};
+  for (const auto& x : sets) args.push_back("--set"), args.push_back(x);
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const auto t0 = std::chrono::steady_clock::now();
+  const pid_t pid = fork();
+  if (pid == 0) {
+    if (FILE* null = std::freopen("/dev/null", "w", stdout)) (void)null;
+    execv(PDLAB_EXE, argv.data());
+    _exit(127);
+  }
+  int status = 0;
+  rusage ru{};
+  wait4(pid, &status, 0, &ru);
+  ChildRun r;
+  r.wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) throw std::runtime_error("pdlab run failed");
+  r.cpu = static_cast<double>(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) + 1e-6 * static_cast<double>(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+  r.maxrss = static_cast<double>(ru.ru_maxrss) * 1024.0;  // KiB on Linux
+  std::ifstream f(out + "/summary.json");
+  r.summary = nlohmann::json::parse(f);
+  return r;
+}
+
+// The whole run. Its set-up CPU time is measured once by a run of one step (time.end = dt), so
+// that on one thread the stepping's CPU time (run - set-up) gives a framework share that does not
+// depend on other load on the machine.
 void BM_whole_run(benchmark::State& st) {
   const int threads = static_cast<int>(st.range(0));
   const std::string out = "/tmp/pdlab_bench_run_" + std::to_string(getpid());
-  const std::string t = std::to_string(threads);
-  double wall = 0, stepping = 0, setup = 0, maxrss = 0, evals = 0, bonds = 0;
-  for (auto _ : st) {
-    const auto t0 = std::chrono::steady_clock::now();
-    const pid_t pid = fork();
-    if (pid == 0) {
-      if (FILE* null = std::freopen("/dev/null", "w", stdout)) (void)null;
-      execl(PDLAB_EXE, PDLAB_EXE, "run", kExperiment.c_str(), "-o", out.c_str(), "-t", t.c_str(), "-q", "--no-plots",
-            "--set", "output.snapshots=[]", static_cast<char*>(nullptr));
-      _exit(127);
+  double wall = 0, stepping = 0, setup = 0, maxrss = 0, evals = 0, bonds = 0, cpu = 0, setup_cpu = 0;
+  try {
+    setup_cpu = run_child(threads, out, {"time.end=0.04e-6", "output.history_interval=0.04e-6"}).cpu;  // one step
+    for (auto _ : st) {
+      const ChildRun r = run_child(threads, out, {});
+      st.SetIterationTime(r.wall);
+      const auto& s = r.summary;
+      wall += r.wall;
+      cpu += r.cpu;
+      stepping += s["wall_time_s"].get<double>();
+      setup += s["setup_time_s"].get<double>();
+      evals += s["rhs_evaluations"].get<double>();
+      bonds = s["directed_bonds"].get<double>();
+      maxrss = std::max(maxrss, r.maxrss);
     }
-    int status = 0;
-    rusage ru{};
-    wait4(pid, &status, 0, &ru);
-    const double w = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    st.SetIterationTime(w);
-    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-      st.SkipWithError("pdlab run failed");
-      break;
-    }
-    std::ifstream f(out + "/summary.json");
-    const auto s = nlohmann::json::parse(f);
-    wall += w;
-    stepping += s["wall_time_s"].get<double>();
-    setup += s["setup_time_s"].get<double>();
-    evals += s["rhs_evaluations"].get<double>();
-    bonds = s["directed_bonds"].get<double>();
-    maxrss = std::max(maxrss, static_cast<double>(ru.ru_maxrss) * 1024.0);  // KiB on Linux
+  } catch (const std::exception& e) {
+    st.SkipWithError(e.what());
   }
   std::filesystem::remove_all(out);
-  const double n = static_cast<double>(st.iterations());
+  const double n = static_cast<double>(std::max<benchmark::IterationCount>(st.iterations(), 1));
   st.counters["process_wall_s"] = wall / n;
+  st.counters["process_cpu_s"] = cpu / n;
+  st.counters["setup_cpu_s"] = setup_cpu;
   st.counters["stepping_s"] = stepping / n;
   st.counters["setup_s"] = setup / n;
   st.counters["rhs_evaluations"] = evals / n;
-  st.counters["bond_updates_per_s"] = evals * bonds / stepping;
+  st.counters["bond_updates_per_s"] = stepping > 0 ? evals * bonds / stepping : 0.0;
   st.counters["bonds"] = bonds;
   st.counters["peak_rss_bytes"] = maxrss;
 }
@@ -241,7 +269,7 @@ class Collector : public benchmark::ConsoleReporter {
 public:
   Collector() : ConsoleReporter(OO_Tabular) {}
   struct Result {
-    double seconds = 0;
+    double seconds = 0, cpu_seconds = 0;  // real and main-thread CPU time per iteration
     benchmark::UserCounters counters;
   };
   std::map<std::string, Result> median;
@@ -254,7 +282,8 @@ public:
       // One repetition has no aggregates: keep its run itself.
       const std::string name = r.run_name.function_name + "/" + r.run_name.args;
       if (!agg && median.count(name)) continue;
-      median[name] = {r.GetAdjustedRealTime() / benchmark::GetTimeUnitMultiplier(r.time_unit), r.counters};
+      const double unit = benchmark::GetTimeUnitMultiplier(r.time_unit);
+      median[name] = {r.GetAdjustedRealTime() / unit, r.GetAdjustedCPUTime() / unit, r.counters};
     }
   }
 };
@@ -268,7 +297,10 @@ void print_summary(const Collector& c) {
   std::printf("\n== summary (medians; %u cores on this machine; OMP_WAIT_POLICY=%s) ==\n",
               static_cast<unsigned>(sysconf(_SC_NPROCESSORS_ONLN)),
               std::getenv("OMP_WAIT_POLICY") ? std::getenv("OMP_WAIT_POLICY") : "(default)");
-  std::printf("%-34s %12s %12s %10s\n", "bond updates per second", "1 thread", "2 threads", "2T/1T");
+  // On one thread the CPU time is the core's own time: on a machine shared with other work the
+  // real-time rate drops, the per-CPU-second rate much less.
+  std::printf("%-34s %12s %12s %10s %14s\n", "bond updates per second", "1 thread", "2 threads", "2T/1T",
+              "1T per CPU-s");
   const char* rows[][2] = {{"BM_fused", "RHS alone: break + force, mixed"},
                            {"BM_rhs", "force only, mixed"},
                            {"BM_rhs_avx2", "force only, mixed, AVX2"},
@@ -280,7 +312,9 @@ void print_summary(const Collector& c) {
   for (const auto& row : rows) {
     const double r1 = rate(get(row[0], 1)), r2 = rate(get(row[0], 2));
     if (r1 == 0 && r2 == 0) continue;
-    std::printf("%-34s %12.3g %12.3g %10.2f\n", row[1], r1, r2, r1 > 0 ? r2 / r1 : 0.0);
+    const Collector::Result* one = get(row[0], 1);
+    const double c1 = one && one->cpu_seconds > 0 ? one->counters.at("bonds").value / one->cpu_seconds : 0.0;
+    std::printf("%-34s %12.3g %12.3g %10.2f %14.3g\n", row[1], r1, r2, r1 > 0 ? r2 / r1 : 0.0, c1);
   }
   for (int t : {1, 2}) {
     const double f = rate(get("BM_fused", t));
@@ -301,6 +335,11 @@ void print_summary(const Collector& c) {
     if (k) std::printf("; kernel %.2f s, framework %.1f%% of the stepping", evals * k->seconds,
                        100.0 * (1.0 - evals * k->seconds / step));
     std::printf("\n");
+    if (k && t == 1) {
+      const double step_cpu = C.at("process_cpu_s").value - C.at("setup_cpu_s").value;
+      std::printf("  in CPU time (1 thread, independent of other load): stepping %.2f s, kernel %.2f s, framework %.1f%%\n",
+                  step_cpu, evals * k->cpu_seconds, 100.0 * (1.0 - evals * k->cpu_seconds / step_cpu));
+    }
     const double bonds = C.at("bonds").value, rss = C.at("peak_rss_bytes").value;
     if (t == 1)
       std::printf("memory: peak RSS of pdlab run %.1f MiB = %.1f B per directed bond (all arrays, %.0f bonds); the "
