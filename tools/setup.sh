@@ -17,6 +17,7 @@ PACKAGES=(
   libbenchmark-dev       # pdlab bench (Google Benchmark)
   python3 python3-matplotlib python3-h5py python3-numpy  # the pictures
   python3-markdown       # report/index.html from report/index.md (pdlab reproduce)
+  clang libomp-dev libclang-rt-14-dev  # .ci/run's fuzz smoke: clang 14, its OpenMP, libFuzzer and the sanitizers
 )
 
 missing=()
