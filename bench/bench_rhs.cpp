@@ -8,6 +8,7 @@
 //   BM_rhs_avx2, BM_rhs_scalar   the mixed loops forced to a narrower instruction set
 //   BM_fused_double   break_and_accelerate() with [model.bond_based] precision = "double"
 //   BM_energy         strain_energy_density(), mixed (what each history sample costs)
+//   BM_vv_updates     velocity Verlet's vector updates of one step (kick, drift, kick)
 //   BM_plain_fused    the plain fused scalar loop of issue 8 (force and break test in one pass,
 //                     float bond constants, double positions, CSR order), kept for comparison
 //   BM_reference_loop the textbook double loop (branch on broken, divide for the stretch)
@@ -123,6 +124,30 @@ void BM_energy(benchmark::State& st) {
     benchmark::DoNotOptimize(W.data());
   }
   count(st, static_cast<double>(S.bonds.size()));
+}
+
+// Velocity Verlet's own vector work per step (models/integrator/velocity_verlet.cpp): the half
+// kick and drift, then the second half kick, over the 2n components; the same OpenMP loops.
+void BM_vv_updates(benchmark::State& st) {
+  omp_set_num_threads(static_cast<int>(st.range(0)));
+  pdlab::System& S = paper_plate();
+  const long m = static_cast<long>(2 * S.n());
+  std::vector<double> a(2 * S.n(), 1.0);
+  double* u = S.u();
+  double* v = S.v();
+  const double half = 0.0, h = 0.0;  // zero steps: the state does not drift between repetitions
+  for (auto _ : st) {
+#pragma omp parallel for schedule(static)
+    for (long k = 0; k < m; ++k) {
+      v[k] += half * a[k];
+      u[k] += h * v[k];
+    }
+#pragma omp parallel for schedule(static)
+    for (long k = 0; k < m; ++k) v[k] += half * a[k];
+    benchmark::DoNotOptimize(u);
+    benchmark::DoNotOptimize(v);
+  }
+  count(st, static_cast<double>(S.bonds.size()));  // per step, for the summary's time
 }
 
 // Issue 8's plain fused loop: one directed bond per iteration, force and break test in one pass,
@@ -339,6 +364,11 @@ void print_summary(const Collector& c) {
       const double step_cpu = C.at("process_cpu_s").value - C.at("setup_cpu_s").value;
       std::printf("  in CPU time (1 thread, independent of other load): stepping %.2f s, kernel %.2f s, framework %.1f%%\n",
                   step_cpu, evals * k->cpu_seconds, 100.0 * (1.0 - evals * k->cpu_seconds / step_cpu));
+      if (const Collector::Result* vv = get("BM_vv_updates", 1)) {
+        const double steps = evals - 1, vv_s = steps * vv->cpu_seconds;
+        std::printf("  of which velocity Verlet's vector updates %.2f s (%.1f%%); loads, observers and output %.1f%%\n",
+                    vv_s, 100.0 * vv_s / step_cpu, 100.0 * (1.0 - (evals * k->cpu_seconds + vv_s) / step_cpu));
+      }
     }
     const double bonds = C.at("bonds").value, rss = C.at("peak_rss_bytes").value;
     if (t == 1)
@@ -358,6 +388,7 @@ BENCHMARK(BM_rhs)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_rhs_avx2)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_rhs_scalar)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_fused_double)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_vv_updates)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_energy)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_plain_fused)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_reference_loop)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
