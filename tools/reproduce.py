@@ -85,6 +85,13 @@ REGISTRY = [
                  "shows how wave arrival and crack initiation depend on it.",
         "quick": ["discretization.dx=1.0e-3"],
     },
+    {
+        "file": "rousseau_single_power_law.toml",
+        "section": "Sec. 5.2 (linear law, n = 1); power-law profiles of Rousseau & Tippur 2001",
+        "paper": "Not in the paper: the single-crack plate with E, rho, K_IC ~ (y/W)^n for n = 0.5, 1, 2 "
+                 "(the power_law plugin); n = 1 is the paper's linear plate.",
+        "quick": ["discretization.dx=1.0e-3"],
+    },
 ]
 
 # The paper's point counts (model-notes.md sec. 4) against ours: (label, L, W, dx, paper count).

@@ -314,22 +314,6 @@ def row(check, reference, ours, error, tolerance, passed, note=""):
             "explanation": check.get("explanation", ""), "reason": check.get("reason", ""), "note": note}
 
 
-def horizon_transit(data, check):
-    """delta / c at the probe's edge (y = 0): how far ahead of the continuum front the nonlocal
-    bonds let the probe feel the wave."""
-    doc = base_doc(data.results[check["study"]])
-    h = data.horizon(check["study"], check.get("variant"))
-    return None if h is None else h / float(wave_speed(doc, np.array([0.0]))[0])
-
-
-def time_tolerance(data, check):
-    tol = check["tolerance"]
-    if check.get("tolerance_plus") == "horizon_transit":
-        extra = horizon_transit(data, check)
-        tol = None if extra is None else tol + extra
-    return tol
-
-
 def grid_tolerance(data, check, variant):
     t = check["tolerance"]
     if t == "horizon":
@@ -368,7 +352,7 @@ def check_time(data, check):
         ref = travel_time(experiment_doc(check["experiment"]))
     else:
         ref = check["value"]
-    tol = time_tolerance(data, check)
+    tol = check["tolerance"]
     if ours is None or tol is None:
         txt, ok = absent(data, st, v)
         if ok is None and data.summary(st, v, before_stop=True):

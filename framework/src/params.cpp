@@ -50,9 +50,9 @@ ParamValues read_params(Section& s, const std::vector<ParamSpec>& specs) {
       v = s.boolean(p.name) ? 1.0 : 0.0;
     }
     if ((p.min && (p.min_exclusive ? v <= *p.min : v < *p.min)) || (p.max && v > *p.max))
-      s.fail(p.name, fmt::format("expected a value in {}{}, {}]{}, got {}", p.min && p.min_exclusive ? "(" : "[",
+      s.fail(p.name, fmt::format("expected a value in {}{}, {}{}, got {}", p.min && p.min_exclusive ? "(" : "[",
                                  p.min ? fmt::format("{}", *p.min) : "-inf",
-                                 p.max ? fmt::format("{}", *p.max) : "inf",
+                                 p.max ? fmt::format("{}]", *p.max) : "inf)",
                                  p.unit.empty() || p.unit == "1" ? "" : " " + p.unit, v));
     out.numbers[p.name] = v;
   }
