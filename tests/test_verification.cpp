@@ -17,6 +17,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <optional>
 #include <random>
 #include <set>
 #include <string>
@@ -476,6 +477,51 @@ TEST_CASE("pre-cracks: an 8 x 8 grid, m = 2, crack x = 4 from y = 0 to 4 removes
     }
   CHECK(expect.size() == 40);
   CHECK(removed(sys) == expect);
+}
+
+TEST_CASE("breaking: two points brought onto each other give finite forces, zero from a broken bond (mixed, every ISA)") {
+  // Fragments fly without contact, so bonded and broken pairs can meet: the float stretch
+  // |e|^2 = |xi|^2 + d then rounds to 0 or below, and 0 * NaN used to poison even a broken bond's
+  // (kf = 0) force (a heavy-damage run went NaN in mixed precision, not in double). A coincident
+  // intact pair has no force direction: any finite force is acceptable; a broken pair must give 0.
+  for (const char* simd : {"scalar", "avx2", "avx512"}) {
+    CAPTURE(simd);
+    Plate p;
+    p.length = p.width = 0.010;
+    p.dx = 1e-3;
+    p.m = 3;
+    p.extra = fmt::format("[model.bond_based]\nprecision = \"mixed\"\nsimd = \"{}\"\n", simd);
+    std::optional<System> sys;
+    try {
+      sys.emplace(p.config());
+    } catch (const InputError&) {
+      MESSAGE(simd << ": not on this CPU, skipped");
+      continue;
+    }
+    const Points& P = sys->points;
+    BondFamily& B = sys->bonds;
+    const uint32_t i = 44, k0 = B.offset[i], j = B.nbr[k0];  // an interior point and its first neighbour
+    std::vector<double> a(2 * sys->n());
+    for (const bool broken : {false, true}) {
+      CAPTURE(broken);
+      if (broken)
+        for (uint32_t kk : {k0, B.twin[k0]}) B.broken[kk] = 1, B.kf[kk] = 0;
+      std::fill(sys->state.begin(), sys->state.end(), 0.0);
+      sys->u()[2 * j] = P.x[i] - P.x[j];  // j sits exactly on i
+      sys->u()[2 * j + 1] = P.y[i] - P.y[j];
+      sys->acceleration(0.0, sys->u(), a.data());
+      for (double v : a) REQUIRE(std::isfinite(v));
+      if (broken) {
+        // Only the pair (i, j) is on top of each other: with it broken, i's force is that of its
+        // other bonds, the same as with j moved by a hair instead.
+        std::vector<double> b(2 * sys->n());
+        sys->u()[2 * j] *= 1 - 1e-3;
+        sys->acceleration(0.0, sys->u(), b.data());
+        CHECK(a[2 * i] == doctest::Approx(b[2 * i]).epsilon(1e-5));
+        CHECK(a[2 * i + 1] == doctest::Approx(b[2 * i + 1]).epsilon(1e-5));
+      }
+    }
+  }
 }
 
 TEST_CASE("pre-cracks: a crack exactly through a column of points cuts as many bonds as one between columns") {

@@ -11,6 +11,7 @@
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #include <immintrin.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -34,6 +35,14 @@ inline double reduce16(double* s) {
   return s[0];
 }
 
+// Points of a bond that come (nearly) together, which happens once fragments fly (no contact
+// model): |e|^2 = |xi|^2 + d loses every digit in float and may round below 0, and at e = 0 the
+// force's denominator |xi| |e| + |e|^2 is 0; 0 * NaN or 0 * inf then poisons even a broken bond
+// (kf = 0). So |e|^2 is clamped at 0 and the denominator at |xi|^2 2^-40: f stays finite (f e -> 0
+// as e -> 0) and broken bonds give exactly 0. Both clamps are exact no-ops for any bond whose
+// length has not shrunk by a factor of about 1e12. (In double the same points rarely coincide.)
+inline constexpr float kDenomFloor = 0x1p-40f;
+
 // ------------------------------------------------------------------ scalar (any x86-64)
 // One bond: d, and with Force its force f e into (sx, sy); returns whether it broke.
 template <bool Force, bool Break, bool Energy = false>
@@ -49,12 +58,12 @@ inline void bond_scalar(const Rows& R, uint32_t i, uint32_t j, uint32_t p, uint3
     kf = 0.0f;
   }
   if (Force && Energy) {  // w = c s^2 |xi| beta V_j / 4 = kf |xi|^2 s^2 / 4, s = d / (|xi| r + |xi|^2)
-    const float r = std::sqrt(R.len2[p] + d);
+    const float r = std::sqrt(std::max(R.len2[p] + d, 0.0f));
     const float q = d / std::fma(R.len[p], r, R.len2[p]);
     sx += static_cast<double>(0.25f * kf * R.len2[p] * q * q);
   } else if (Force) {
-    const float r2 = R.len2[p] + d, r = std::sqrt(r2);
-    const float f = kf * (d / std::fma(R.len[p], r, r2));
+    const float r2 = std::max(R.len2[p] + d, 0.0f), r = std::sqrt(r2);
+    const float f = kf * (d / std::max(std::fma(R.len[p], r, r2), R.len2[p] * kDenomFloor));
     sx += static_cast<double>(f * ex);
     sy += static_cast<double>(f * ey);
   }
@@ -97,11 +106,13 @@ PDLAB_AVX2 inline __m256 stretch_avx2(__m256 etx, __m256 ety, __m256 xx, __m256 
   return _mm256_fmadd_ps(etx, _mm256_add_ps(ex, xx), _mm256_mul_ps(ety, _mm256_add_ps(ey, xy)));
 }
 PDLAB_AVX2 inline __m256 force_avx2(__m256 kf, __m256 d, __m256 len, __m256 len2) {
-  const __m256 r2 = _mm256_add_ps(len2, d), r = _mm256_sqrt_ps(r2);
-  return _mm256_mul_ps(kf, _mm256_div_ps(d, _mm256_fmadd_ps(len, r, r2)));
+  const __m256 r2 = _mm256_max_ps(_mm256_add_ps(len2, d), _mm256_setzero_ps()), r = _mm256_sqrt_ps(r2);
+  const __m256 den = _mm256_max_ps(_mm256_fmadd_ps(len, r, r2), _mm256_mul_ps(len2, _mm256_set1_ps(kDenomFloor)));
+  return _mm256_mul_ps(kf, _mm256_div_ps(d, den));
 }
 PDLAB_AVX2 inline __m256 energy_avx2(__m256 kf, __m256 d, __m256 len, __m256 len2) {
-  const __m256 q = _mm256_div_ps(d, _mm256_fmadd_ps(len, _mm256_sqrt_ps(_mm256_add_ps(len2, d)), len2));
+  const __m256 r = _mm256_sqrt_ps(_mm256_max_ps(_mm256_add_ps(len2, d), _mm256_setzero_ps()));
+  const __m256 q = _mm256_div_ps(d, _mm256_fmadd_ps(len, r, len2));
   return _mm256_mul_ps(_mm256_mul_ps(_mm256_mul_ps(_mm256_mul_ps(_mm256_set1_ps(0.25f), kf), len2), q), q);
 }
 // s[0] += lanes 0-3 of v, s[1] += lanes 4-7, in double.
@@ -227,11 +238,13 @@ PDLAB_AVX512 inline __m512 stretch_avx512(__m512 etx, __m512 ety, __m512 xx, __m
   return _mm512_fmadd_ps(etx, _mm512_add_ps(ex, xx), _mm512_mul_ps(ety, _mm512_add_ps(ey, xy)));
 }
 PDLAB_AVX512 inline __m512 force_avx512(__m512 kf, __m512 d, __m512 len, __m512 len2) {
-  const __m512 r2 = _mm512_add_ps(len2, d), r = _mm512_sqrt_ps(r2);
-  return _mm512_mul_ps(kf, _mm512_div_ps(d, _mm512_fmadd_ps(len, r, r2)));
+  const __m512 r2 = _mm512_max_ps(_mm512_add_ps(len2, d), _mm512_setzero_ps()), r = _mm512_sqrt_ps(r2);
+  const __m512 den = _mm512_max_ps(_mm512_fmadd_ps(len, r, r2), _mm512_mul_ps(len2, _mm512_set1_ps(kDenomFloor)));
+  return _mm512_mul_ps(kf, _mm512_div_ps(d, den));
 }
 PDLAB_AVX512 inline __m512 energy_avx512(__m512 kf, __m512 d, __m512 len, __m512 len2) {
-  const __m512 q = _mm512_div_ps(d, _mm512_fmadd_ps(len, _mm512_sqrt_ps(_mm512_add_ps(len2, d)), len2));
+  const __m512 r = _mm512_sqrt_ps(_mm512_max_ps(_mm512_add_ps(len2, d), _mm512_setzero_ps()));
+  const __m512 q = _mm512_div_ps(d, _mm512_fmadd_ps(len, r, len2));
   return _mm512_mul_ps(_mm512_mul_ps(_mm512_mul_ps(_mm512_mul_ps(_mm512_set1_ps(0.25f), kf), len2), q), q);
 }
 // s[0] += lanes 0-7 of v, s[1] += lanes 8-15, in double.
