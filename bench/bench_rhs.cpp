@@ -14,16 +14,19 @@
 //   BM_reference_loop the textbook double loop (branch on broken, divide for the stretch)
 //   BM_whole_run      (runs first) `pdlab run experiments/rousseau_single.toml` as a child process, asking for
 //                     summary.json only (no snapshots, no plots): process wall time, the stepping
-//                     time summary.json reports, the child's peak memory (wait4 ru_maxrss)
+//                     time summary.json reports, the child's peak memory (wait4 ru_maxrss), and
+//                     the framework's share: 1 - evaluations x (fused pass timed right after the
+//                     run, same threads) / stepping time, median over the repetitions
 // `pdlab bench` runs this with --benchmark_repetitions (default 5) and this program then prints a
 // summary of the medians: rates per thread count, ratios against the plain loops, the framework's
-// share of a run (1 - evaluations x fused-pass time / stepping time), bytes per bond.
+// share of a run, peak memory and bytes per bond.
 #include <benchmark/benchmark.h>
 #include <omp.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -252,27 +255,48 @@ ChildRun run_child(int threads, const std::string& out, const std::vector<std::s
   return r;
 }
 
-// The whole run. Its set-up CPU time is measured once by a run of one step (time.end = dt), so
-// that on one thread the stepping's CPU time (run - set-up) gives a framework share that does not
-// depend on other load on the machine.
+// Median wall time of one fused pass (break + force, mixed) on the paper plate.
+double median_pass_seconds(int threads) {
+  omp_set_num_threads(threads);
+  pdlab::System& S = paper_plate();
+  std::vector<double> a(2 * S.n()), t;
+  bool tip = false;
+  for (int k = 0; k < 42; ++k) {
+    const auto t0 = std::chrono::steady_clock::now();
+    benchmark::DoNotOptimize(S.rhs_model->break_and_accelerate(S.u(), a.data(), S.near_tip, &tip));
+    if (k > 0) t.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  }
+  std::sort(t.begin(), t.end());
+  return t[t.size() / 2];
+}
+
+// The whole run, repeated; each repetition also times the fused pass right after it (above).
 void BM_whole_run(benchmark::State& st) {
   const int threads = static_cast<int>(st.range(0));
   const std::string out = "/tmp/pdlab_bench_run_" + std::to_string(getpid());
-  double wall = 0, stepping = 0, setup = 0, maxrss = 0, evals = 0, bonds = 0, cpu = 0, setup_cpu = 0;
+  double wall = 0, stepping = 0, setup = 0, maxrss = 0, evals = 0, bonds = 0, cpu = 0;
   try {
-    setup_cpu = run_child(threads, out, {"time.end=0.04e-6", "output.history_interval=0.04e-6"}).cpu;  // one step
+    std::vector<double> shares;
     for (auto _ : st) {
       const ChildRun r = run_child(threads, out, {});
       st.SetIterationTime(r.wall);
       const auto& s = r.summary;
+      // The framework's share of this run: its stepping time against the fused pass timed right
+      // after it, on as many threads (median of 41 passes), so both see the same machine load.
+      // The first run's peak memory is the one reported: once the plate exists in this process
+      // a forked child counts it as its own.
+      shares.push_back(1.0 - s["rhs_evaluations"].get<double>() * median_pass_seconds(threads) /
+                                 s["wall_time_s"].get<double>());
       wall += r.wall;
       cpu += r.cpu;
       stepping += s["wall_time_s"].get<double>();
       setup += s["setup_time_s"].get<double>();
       evals += s["rhs_evaluations"].get<double>();
       bonds = s["directed_bonds"].get<double>();
-      maxrss = std::max(maxrss, r.maxrss);
+      if (maxrss == 0) maxrss = r.maxrss;
     }
+    std::sort(shares.begin(), shares.end());
+    if (!shares.empty()) st.counters["framework_share"] = shares[shares.size() / 2];
   } catch (const std::exception& e) {
     st.SkipWithError(e.what());
   }
@@ -280,7 +304,6 @@ void BM_whole_run(benchmark::State& st) {
   const double n = static_cast<double>(std::max<benchmark::IterationCount>(st.iterations(), 1));
   st.counters["process_wall_s"] = wall / n;
   st.counters["process_cpu_s"] = cpu / n;
-  st.counters["setup_cpu_s"] = setup_cpu;
   st.counters["stepping_s"] = stepping / n;
   st.counters["setup_s"] = setup / n;
   st.counters["rhs_evaluations"] = evals / n;
@@ -353,23 +376,18 @@ void print_summary(const Collector& c) {
     const Collector::Result* k = get("BM_fused", t);
     if (!w) continue;
     const auto& C = w->counters;
-    const double evals = C.at("rhs_evaluations").value, step = C.at("stepping_s").value;
+    const double step = C.at("stepping_s").value;
     std::printf("whole run, %d thread%s: pdlab run %.2f s wall (setup %.2f s, stepping %.2f s), %.3g bond updates/s "
                 "over the stepping", t, t > 1 ? "s" : "", C.at("process_wall_s").value, C.at("setup_s").value, step,
                 C.at("bond_updates_per_s").value);
-    if (k) std::printf("; kernel %.2f s, framework %.1f%% of the stepping", evals * k->seconds,
-                       100.0 * (1.0 - evals * k->seconds / step));
+    if (C.count("framework_share"))
+      std::printf("; framework %.1f%% of the stepping (each run against fused passes timed right after it)",
+                  100.0 * C.at("framework_share").value);
     std::printf("\n");
-    if (k && t == 1) {
-      const double step_cpu = C.at("process_cpu_s").value - C.at("setup_cpu_s").value;
-      std::printf("  in CPU time (1 thread, independent of other load): stepping %.2f s, kernel %.2f s, framework %.1f%%\n",
-                  step_cpu, evals * k->cpu_seconds, 100.0 * (1.0 - evals * k->cpu_seconds / step_cpu));
-      if (const Collector::Result* vv = get("BM_vv_updates", 1)) {
-        const double steps = evals - 1, vv_s = steps * vv->cpu_seconds;
-        std::printf("  of which velocity Verlet's vector updates %.2f s (%.1f%%); loads, observers and output %.1f%%\n",
-                    vv_s, 100.0 * vv_s / step_cpu, 100.0 * (1.0 - (evals * k->cpu_seconds + vv_s) / step_cpu));
-      }
-    }
+    const Collector::Result* vv = get("BM_vv_updates", t);
+    if (k && vv)
+      std::printf("  velocity Verlet's own vector updates: %.1f us per step = %.1f%% of a fused pass (medians)\n",
+                  1e6 * vv->seconds, 100.0 * vv->seconds / k->seconds);
     const double bonds = C.at("bonds").value, rss = C.at("peak_rss_bytes").value;
     if (t == 1)
       std::printf("memory: peak RSS of pdlab run %.1f MiB = %.1f B per directed bond (all arrays, %.0f bonds); the "
