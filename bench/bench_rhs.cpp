@@ -9,6 +9,7 @@
 //   BM_fused_double   break_and_accelerate() with [model.bond_based] precision = "double"
 //   BM_energy         strain_energy_density(), mixed (what each history sample costs)
 //   BM_vv_updates     velocity Verlet's vector updates of one step (kick, drift, kick)
+//   BM_register_limit the grouped AVX-512 loop's instructions on register data: its arithmetic limit
 //   BM_plain_fused    the plain fused scalar loop of issue 8 (force and break test in one pass,
 //                     float bond constants, double positions, CSR order), kept for comparison
 //   BM_reference_loop the textbook double loop (branch on broken, divide for the stretch)
@@ -21,6 +22,7 @@
 // summary of the medians: rates per thread count, ratios against the plain loops, the framework's
 // share of a run, peak memory and bytes per bond.
 #include <benchmark/benchmark.h>
+#include <immintrin.h>
 #include <omp.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -151,6 +153,52 @@ void BM_vv_updates(benchmark::State& st) {
     benchmark::DoNotOptimize(v);
   }
   count(st, static_cast<double>(S.bonds.size()));  // per step, for the summary's time
+}
+
+// The arithmetic limit of the grouped AVX-512 loop: its instruction sequence per 16 bonds
+// (models/rhs/bond_kernels.cpp, group_avx512: stretch, break compare and mask, sqrt, divide,
+// force, float->double accumulation) on register data, 8 independent rows, no loads. The kernel's
+// rate divided by this one says how close it runs to the core's arithmetic throughput.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wuninitialized"  // GCC 12's intrinsic headers (bond_kernels.cpp)
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+__attribute__((target("avx2,fma,avx512f"), noinline)) double register_limit(long n) {
+  __m512 ux[8];
+  __m512d sx[8], sy[8];
+  for (int k = 0; k < 8; ++k) ux[k] = _mm512_set1_ps(1e-6f * static_cast<float>(k + 1)), sx[k] = sy[k] = _mm512_setzero_pd();
+  const __m512 xx = _mm512_set1_ps(5e-4f), xy = _mm512_set1_ps(2e-4f), len = _mm512_set1_ps(5.4e-4f);
+  const __m512 len2 = _mm512_set1_ps(2.9e-7f), kf = _mm512_set1_ps(1e15f), thr = _mm512_set1_ps(1e-9f);
+  for (long i = 0; i < n; ++i)
+    for (int k = 0; k < 8; ++k) {
+      const __m512 etx = _mm512_sub_ps(ux[k], xy), ety = _mm512_sub_ps(ux[k], xx);
+      const __m512 ex = _mm512_add_ps(xx, etx), ey = _mm512_add_ps(xy, ety);
+      const __m512 d = _mm512_fmadd_ps(etx, _mm512_add_ps(ex, xx), _mm512_mul_ps(ety, _mm512_add_ps(ey, xy)));
+      const __mmask16 brk = _mm512_cmp_ps_mask(d, thr, _CMP_GT_OQ);
+      const __m512 r2 = _mm512_add_ps(len2, d), r = _mm512_sqrt_ps(r2);
+      const __m512 f = _mm512_maskz_mul_ps(static_cast<__mmask16>(~brk), kf, _mm512_div_ps(d, _mm512_fmadd_ps(len, r, r2)));
+      const __m512 fx = _mm512_mul_ps(f, ex), fy = _mm512_mul_ps(f, ey);
+      sx[k] = _mm512_add_pd(sx[k], _mm512_cvtps_pd(_mm512_castps512_ps256(fx)));
+      sx[k] = _mm512_add_pd(sx[k], _mm512_cvtps_pd(_mm256_castpd_ps(_mm512_extractf64x4_pd(_mm512_castps_pd(fx), 1))));
+      sy[k] = _mm512_add_pd(sy[k], _mm512_cvtps_pd(_mm512_castps512_ps256(fy)));
+      sy[k] = _mm512_add_pd(sy[k], _mm512_cvtps_pd(_mm256_castpd_ps(_mm512_extractf64x4_pd(_mm512_castps_pd(fy), 1))));
+      ux[k] = _mm512_add_ps(ux[k], _mm512_set1_ps(1e-12f));
+      __asm__ volatile("" : "+v"(ux[k]), "+v"(sx[k]), "+v"(sy[k]));  // no hoisting, no folding
+    }
+  double out = 0;
+  for (int k = 0; k < 8; ++k) out += _mm512_reduce_add_pd(sx[k]) + _mm512_reduce_add_pd(sy[k]);
+  return out;
+}
+#pragma GCC diagnostic pop
+
+void BM_register_limit(benchmark::State& st) {
+  __builtin_cpu_init();
+  if (!__builtin_cpu_supports("avx512f")) {
+    st.SkipWithError("no AVX-512 on this CPU");
+    return;
+  }
+  constexpr long kIter = 10000;  // x 8 rows x 16 lanes bonds
+  for (auto _ : st) benchmark::DoNotOptimize(register_limit(kIter));
+  count(st, static_cast<double>(kIter * 8 * 16));
 }
 
 // Issue 8's plain fused loop: one directed bond per iteration, force and break test in one pass,
@@ -355,6 +403,7 @@ void print_summary(const Collector& c) {
                            {"BM_rhs_scalar", "force only, mixed, scalar"},
                            {"BM_fused_double", "break + force, double"},
                            {"BM_energy", "strain energy density, mixed"},
+                           {"BM_register_limit", "arithmetic limit (registers only)"},
                            {"BM_plain_fused", "plain fused loop (issue 8)"},
                            {"BM_reference_loop", "textbook double loop"}};
   for (const auto& row : rows) {
@@ -364,6 +413,9 @@ void print_summary(const Collector& c) {
     const double c1 = one && one->cpu_seconds > 0 ? one->counters.at("bonds").value / one->cpu_seconds : 0.0;
     std::printf("%-34s %12.3g %12.3g %10.2f %14.3g\n", row[1], r1, r2, r1 > 0 ? r2 / r1 : 0.0, c1);
   }
+  if (const double lim = rate(get("BM_register_limit", 1)); lim > 0)
+    std::printf("1 thread against the arithmetic limit: force only %.0f%%, break + force %.0f%%\n",
+                100.0 * rate(get("BM_rhs", 1)) / lim, 100.0 * rate(get("BM_fused", 1)) / lim);
   for (int t : {1, 2}) {
     const double f = rate(get("BM_fused", t));
     const double p = rate(get("BM_plain_fused", t)), ref = rate(get("BM_reference_loop", t));
@@ -408,6 +460,7 @@ BENCHMARK(BM_rhs_scalar)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillis
 BENCHMARK(BM_fused_double)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_vv_updates)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_energy)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_register_limit)->Arg(1)->UseRealTime()->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_plain_fused)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_reference_loop)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 
