@@ -174,8 +174,10 @@ __attribute__((target("avx2,fma,avx512f"), noinline)) double register_limit(long
       const __m512 ex = _mm512_add_ps(xx, etx), ey = _mm512_add_ps(xy, ety);
       const __m512 d = _mm512_fmadd_ps(etx, _mm512_add_ps(ex, xx), _mm512_mul_ps(ety, _mm512_add_ps(ey, xy)));
       const __mmask16 brk = _mm512_cmp_ps_mask(d, thr, _CMP_GT_OQ);
-      const __m512 r2 = _mm512_add_ps(len2, d), r = _mm512_sqrt_ps(r2);
-      const __m512 f = _mm512_maskz_mul_ps(static_cast<__mmask16>(~brk), kf, _mm512_div_ps(d, _mm512_fmadd_ps(len, r, r2)));
+      // the kernel's clamps (coincident points): |e|^2 >= 0, denominator >= |xi|^2 2^-40
+      const __m512 r2 = _mm512_max_ps(_mm512_add_ps(len2, d), _mm512_setzero_ps()), r = _mm512_sqrt_ps(r2);
+      const __m512 den = _mm512_max_ps(_mm512_fmadd_ps(len, r, r2), _mm512_mul_ps(len2, _mm512_set1_ps(0x1p-40f)));
+      const __m512 f = _mm512_maskz_mul_ps(static_cast<__mmask16>(~brk), kf, _mm512_div_ps(d, den));
       const __m512 fx = _mm512_mul_ps(f, ex), fy = _mm512_mul_ps(f, ey);
       sx[k] = _mm512_add_pd(sx[k], _mm512_cvtps_pd(_mm512_castps512_ps256(fx)));
       sx[k] = _mm512_add_pd(sx[k], _mm512_cvtps_pd(_mm256_castpd_ps(_mm512_extractf64x4_pd(_mm512_castps_pd(fx), 1))));
