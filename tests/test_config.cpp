@@ -40,6 +40,9 @@
 namespace fs = std::filesystem;
 using namespace pdlab;
 
+#include "test_util.hpp"
+using namespace pdlab::test;
+
 namespace {
 
 // A valid experiment: a 20 x 10 mm homogeneous plate, an edge crack, a ramped traction, a probe.
@@ -109,8 +112,6 @@ E = 70.0e9
 rho = 2700.0
 G0 = 1.0e4
 )";
-
-bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
 
 // `text` with the one occurrence of `from` replaced by `to`.
 std::string edit(const std::string& text, const std::string& from, const std::string& to) {
@@ -184,50 +185,6 @@ struct OneThread {
   OneThread() { omp_set_num_threads(1); }
   ~OneThread() { omp_set_num_threads(saved); }
 };
-
-// A fresh, empty folder under the system's temp folder, removed at the end of the test.
-struct TempDir {
-  fs::path path;
-  explicit TempDir(const std::string& tag) {
-    path = fs::temp_directory_path() / fmt::format("pdlab_test_config_{}_{}", tag, ::getpid());
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-  fs::path operator/(const std::string& name) const { return path / name; }
-};
-
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-void write_text(const fs::path& p, const std::string& text) {
-  std::ofstream out(p, std::ios::binary);
-  out << text;
-}
-
-std::vector<std::string> lines(const std::string& text) {
-  std::vector<std::string> out;
-  std::stringstream ss(text);
-  std::string l;
-  while (std::getline(ss, l)) out.push_back(l);
-  return out;
-}
-
-// Run a shell command; its exit status (WEXITSTATUS), or -1 if it did not exit normally.
-int shell(const std::string& cmd) {
-  const int rc = std::system(cmd.c_str());
-  if (rc == -1 || !WIFEXITED(rc)) return -1;
-  return WEXITSTATUS(rc);
-}
-
-std::string quote(const fs::path& p) { return fmt::format("'{}'", p.string()); }
 
 bool have_h5dump() { return shell("command -v h5dump > /dev/null 2>&1") == 0; }
 
@@ -705,7 +662,7 @@ TEST_CASE("config: a probe outside the plate is refused") {
 }
 
 TEST_CASE("config: dt above the stable estimate is refused by run_experiment unless time.allow_unstable = true") {
-  TempDir tmp("dt");
+  TempDir tmp("test_config", "dt");
   OneThread one;
   const std::string t = edit(kBase, "dt = 0.02e-6", "dt = 1.0e-6");
   const ExperimentConfig cfg = load_experiment_text(t, "t.toml");  // the loader cannot know the stable step
@@ -830,7 +787,7 @@ TEST_CASE("config: --set overrides any key (apply_override, load_experiment_text
 
 TEST_CASE("config: pdlab run/check/describe: exit codes, one-line errors, no output folder for a bad file") {
   REQUIRE(fs::exists(PDLAB_EXE));
-  TempDir tmp("cli");
+  TempDir tmp("test_config", "cli");
   const std::string exe = quote(PDLAB_EXE);
   const std::string good = std::string(PDLAB_TEST_DATA) + "/small_plate.toml";
   const fs::path out = tmp / "out", so = tmp / "stdout.txt", se = tmp / "stderr.txt";
@@ -948,7 +905,7 @@ struct SmallRun {
   RunResult result;
 };
 const SmallRun& small_run() {
-  static TempDir dir("run");
+  static TempDir dir("test_config", "run");
   static const SmallRun run = [] {
     const ExperimentConfig cfg = load_experiment(std::string(PDLAB_TEST_DATA) + "/small_plate.toml");
     REQUIRE_FALSE(cfg.model.fracture);
@@ -966,7 +923,7 @@ const SmallRun& small_run() {
 }  // namespace
 
 TEST_CASE("config: a short run of a 20 x 10 mm plate writes the summary, history and fields it promises") {
-  TempDir tmp("scratch");
+  TempDir tmp("test_config", "scratch");
   const RunOptions& opt = small_run().opt;
   const RunResult& r = small_run().result;
   CHECK(r.exit_code == kExitOk);
@@ -1080,7 +1037,7 @@ TEST_CASE("config: a short run of a 20 x 10 mm plate writes the summary, history
 }
 
 TEST_CASE("config: a short run with fracture on and an edge crack: pre-cracked bonds, crack keys, no fields without snapshots") {
-  TempDir tmp("crack");
+  TempDir tmp("test_config", "crack");
   const std::string t = edit(kBase, "snapshots = [2.5e-6]\n", "");
   const ExperimentConfig cfg = load_experiment_text(t, "t.toml");
   REQUIRE(cfg.model.fracture);

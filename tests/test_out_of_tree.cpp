@@ -25,36 +25,10 @@
 
 namespace fs = std::filesystem;
 
+#include "test_util.hpp"
+using namespace pdlab::test;
+
 namespace {
-
-int shell(const std::string& cmd) {
-  const int rc = std::system(cmd.c_str());
-  if (rc == -1 || !WIFEXITED(rc)) return -1;
-  return WEXITSTATUS(rc);
-}
-
-std::string quote(const fs::path& p) { return fmt::format("'{}'", p.string()); }
-
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-struct TempDir {
-  fs::path path;
-  explicit TempDir(const std::string& tag) {
-    path = fs::temp_directory_path() / fmt::format("pdlab_test_out_of_tree_{}_{}", tag, ::getpid());
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    if (!std::getenv("PDLAB_KEEP_TEST_DIRS")) fs::remove_all(path, ec);
-  }
-  fs::path operator/(const std::string& name) const { return path / name; }
-};
 
 // Run a step of the recipe with its output in `log`; on failure the log is shown.
 void step(const std::string& what, const std::string& cmd, const fs::path& log) {
@@ -96,7 +70,7 @@ double stable_dt_by_hand(Rule Eb) {
 }  // namespace
 
 TEST_CASE("out-of-tree plugin: install pdlab, build the example with find_package(pdlab), run it with --plugin") {
-  TempDir tmp("example");
+  TempDir tmp("test_out_of_tree", "example");
   const fs::path prefix = tmp / "prefix", build = tmp / "build";
   const std::string cmake = quote(PDLAB_CMAKE);
 

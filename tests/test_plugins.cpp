@@ -32,51 +32,10 @@
 namespace fs = std::filesystem;
 using namespace pdlab;
 
+#include "test_util.hpp"
+using namespace pdlab::test;
+
 namespace {
-
-bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
-
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-void write_text(const fs::path& p, const std::string& text) {
-  std::ofstream out(p, std::ios::binary);
-  out << text;
-}
-
-std::vector<std::string> lines(const std::string& text) {
-  std::vector<std::string> out;
-  std::stringstream ss(text);
-  std::string l;
-  while (std::getline(ss, l)) out.push_back(l);
-  return out;
-}
-
-int shell(const std::string& cmd) {
-  const int rc = std::system(cmd.c_str());
-  if (rc == -1 || !WIFEXITED(rc)) return -1;
-  return WEXITSTATUS(rc);
-}
-
-std::string quote(const fs::path& p) { return fmt::format("'{}'", p.string()); }
-
-struct TempDir {
-  fs::path path;
-  explicit TempDir(const std::string& tag) {
-    path = fs::temp_directory_path() / fmt::format("pdlab_test_plugins_{}_{}", tag, ::getpid());
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-  fs::path operator/(const std::string& name) const { return path / name; }
-};
 
 // A real shared library of the system that is not a pdlab plugin: libm, as the dynamic linker
 // resolves it (its full path from the link map, so the test does not guess a distribution's layout).
@@ -270,7 +229,7 @@ TEST_CASE("plugins: load_plugin registers the geometric rule; loading the same f
 
 TEST_CASE("plugins: load_plugin refuses what is not a pdlab plugin of this version, naming the file") {
   register_builtin_plugins();
-  TempDir tmp("inproc");
+  TempDir tmp("test_plugins", "inproc");
   write_text(tmp / "notes.so", "these are notes, not a library\n");
   const std::vector<std::pair<std::string, std::string>> cases = {
       {(tmp / "missing.so").string(), "plugin file not found"},
@@ -302,7 +261,7 @@ TEST_CASE("plugins: load_plugin refuses what is not a pdlab plugin of this versi
 }
 
 TEST_CASE("plugins: PDLAB_PLUGIN_PATH entries: files and folders of *.so, empty entries skipped") {
-  TempDir tmp("path");
+  TempDir tmp("test_plugins", "path");
   fs::create_directories(tmp / "dir");
   write_text(tmp / "dir" / "b.so", "");
   write_text(tmp / "dir" / "a.so", "");
@@ -317,7 +276,7 @@ TEST_CASE("plugins: PDLAB_PLUGIN_PATH entries: files and folders of *.so, empty 
 
 namespace {
 struct Cli {
-  TempDir tmp{"cli"};
+  TempDir tmp{"test_plugins", "cli"};
   fs::path so = tmp / "stdout.txt", se = tmp / "stderr.txt";
   // env: assignments put before the command, e.g. "PDLAB_PLUGIN_PATH=x".
   int run(const std::string& args, const std::string& env = "") const {

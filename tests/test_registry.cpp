@@ -13,22 +13,15 @@
 #include <fmt/core.h>
 #include <nlohmann/json.hpp>
 
-namespace fs = std::filesystem;
+#include "test_util.hpp"
+
+using namespace pdlab::test;
 
 namespace {
-int run(const std::string& args) {
-  const std::string cmd = fmt::format("'{}' {} > /dev/null 2>&1", PDLAB_EXE, args);
-  const int rc = std::system(cmd.c_str());
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), {}};
-}
+int run(const std::string& args) { return shell(fmt::format("'{}' {} > /dev/null 2>&1", PDLAB_EXE, args)); }
 
 bool is_png(const fs::path& p) {
-  const std::string s = slurp(p);
+  const std::string s = read_text(p);
   return s.size() > 1000 && s.compare(0, 8, "\x89PNG\r\n\x1a\n") == 0;
 }
 }  // namespace
@@ -50,26 +43,26 @@ TEST_CASE("registry: a two-variant sweep runs end to end: sub-folders, sweep.jso
   const std::string study = std::string(PDLAB_TEST_DATA) + "/tiny_sweep.toml";
   REQUIRE(run(fmt::format("run '{}' --out '{}' -j 2 -q", study, out.string())) == 0);
 
-  const auto idx = nlohmann::json::parse(slurp(out / "sweep.json"));
+  const auto idx = nlohmann::json::parse(read_text(out / "sweep.json"));
   REQUIRE(idx["variants"].size() == 2);
   const std::vector<std::string> names = {"one_MPa", "two_MPa"};
   for (size_t k = 0; k < 2; ++k) {
     const auto& row = idx["variants"][k];
     CHECK(row["variant"] == names[k]);
     CHECK(row["status"] == "completed");
-    const auto summary = nlohmann::json::parse(slurp(out / names[k] / "summary.json"));
+    const auto summary = nlohmann::json::parse(read_text(out / names[k] / "summary.json"));
     CHECK(summary["status"] == "completed");
     CHECK(summary["points"] == 200);
   }
   // Linear elasticity, no fracture: twice the traction gives four times the work (force x
   // displacement), up to the bond force's geometric nonlinearity, of the order of the strain
   // sigma/E = 1 MPa / 70 GPa = 1.4e-5.
-  const auto s1 = nlohmann::json::parse(slurp(out / "one_MPa" / "summary.json"));
-  const auto s2 = nlohmann::json::parse(slurp(out / "two_MPa" / "summary.json"));
+  const auto s1 = nlohmann::json::parse(read_text(out / "one_MPa" / "summary.json"));
+  const auto s2 = nlohmann::json::parse(read_text(out / "two_MPa" / "summary.json"));
   const double w1 = s1["energy"]["external_work"], w2 = s2["energy"]["external_work"];
   CHECK(w2 / w1 == doctest::Approx(4.0).epsilon(1e-4));
 
-  const std::string csv = slurp(out / "sweep.csv");
+  const std::string csv = read_text(out / "sweep.csv");
   size_t lines = 0;
   for (char c : csv) lines += c == '\n';
   CHECK(lines == 3);  // header + one row per variant
@@ -83,10 +76,10 @@ TEST_CASE("registry: a two-variant sweep runs end to end: sub-folders, sweep.jso
 
   // A second run finds both variants up to date and skips them; --force runs them again.
   REQUIRE(run(fmt::format("run '{}' --out '{}' -j 2 -q --no-plots", study, out.string())) == 0);
-  const auto again = nlohmann::json::parse(slurp(out / "sweep.json"));
+  const auto again = nlohmann::json::parse(read_text(out / "sweep.json"));
   for (const auto& row : again["variants"]) CHECK(row["skipped"] == true);
   REQUIRE(run(fmt::format("run '{}' --out '{}' -j 2 -q --no-plots --force", study, out.string())) == 0);
-  const auto forced = nlohmann::json::parse(slurp(out / "sweep.json"));
+  const auto forced = nlohmann::json::parse(read_text(out / "sweep.json"));
   for (const auto& row : forced["variants"]) CHECK(row["skipped"] == false);
   fs::remove_all(out);
 }

@@ -48,35 +48,10 @@ namespace fs = std::filesystem;
 using namespace pdlab;
 using Clock = std::chrono::steady_clock;
 
+#include "test_util.hpp"
+using namespace pdlab::test;
+
 namespace {
-
-struct TempDir {
-  fs::path path;
-  explicit TempDir(const std::string& tag) {
-    path = fs::temp_directory_path() / fmt::format("pdlab_rob_{}_{}", tag, getpid());
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-  fs::path operator/(const std::string& s) const { return path / s; }
-};
-
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-std::vector<std::string> lines(const std::string& text) {
-  std::vector<std::string> out;
-  std::istringstream in(text);
-  for (std::string l; std::getline(in, l);) out.push_back(l);
-  return out;
-}
 
 const std::string kCase = std::string(PDLAB_TEST_DATA) + "/ckpt_crack.toml";
 
@@ -172,7 +147,7 @@ void require_identical_runs(const fs::path& a, const fs::path& b) {
 
 // The reference: one uninterrupted run (shared by the cases below), and its wall time.
 struct Reference {
-  TempDir dir{"ref"};
+  TempDir dir{"rob", "ref"};
   double wall = 0;
   Reference() {
     const auto t0 = Clock::now();
@@ -201,7 +176,7 @@ size_t count_checkpoints(const fs::path& out) {
 
 TEST_CASE("robustness: a run killed with SIGKILL at a random instant and resumed is bit-identical to an uninterrupted one") {
   Reference& ref = reference();
-  TempDir tmp("kill");
+  TempDir tmp("rob", "kill");
   const fs::path out = tmp / "out";
   unsigned seed = static_cast<unsigned>(Clock::now().time_since_epoch().count());
   if (const char* s = std::getenv("PDLAB_KILL_SEED")) seed = static_cast<unsigned>(std::strtoul(s, nullptr, 10));
@@ -238,7 +213,7 @@ TEST_CASE("robustness: a run killed with SIGKILL at a random instant and resumed
 
 TEST_CASE("robustness: SIGTERM writes a final checkpoint and an 'interrupted' summary; --resume then finishes bit-identically") {
   Reference& ref = reference();
-  TempDir tmp("term");
+  TempDir tmp("rob", "term");
   const fs::path out = tmp / "out";
   // No --checkpoint-interval: the signal's checkpoint is the only one.
   const pid_t pid = spawn({"run", kCase, "-q", "--no-plots", "-o", out.string()}, tmp / "stdout.txt", tmp / "stderr.txt");
@@ -261,7 +236,7 @@ TEST_CASE("robustness: SIGTERM writes a final checkpoint and an 'interrupted' su
 
 TEST_CASE("robustness: a damaged newest checkpoint is skipped with a warning and the older one resumes bit-identically") {
   Reference& ref = reference();
-  TempDir tmp("damaged");
+  TempDir tmp("rob", "damaged");
   const fs::path out = tmp / "out";
   const pid_t pid = spawn({"run", kCase, "-q", "--no-plots", "-o", out.string(), "--checkpoint-interval", "0"},
                           tmp / "stdout.txt", tmp / "stderr.txt");
@@ -288,7 +263,7 @@ TEST_CASE("robustness: a damaged newest checkpoint is skipped with a warning and
 }
 
 TEST_CASE("robustness: --resume and --checkpoint-interval are refused where they cannot work (exit 2, one line)") {
-  TempDir tmp("refuse");
+  TempDir tmp("rob", "refuse");
   auto one_line = [&](const std::string& what) {
     const auto err = lines(read_text(tmp / "stderr.txt"));
     CAPTURE(read_text(tmp / "stderr.txt"));
@@ -348,7 +323,7 @@ TEST_CASE("robustness: a checkpoint round-trips every byte, and any damage is de
 }
 
 TEST_CASE("robustness: a full device or an impossible folder gives a clear error and leaves no partial file") {
-  TempDir tmp("io");
+  TempDir tmp("rob", "io");
   SUBCASE("write_file_atomic onto /dev/full (ENOSPC): throws, no target, no temporary") {
     REQUIRE(fs::exists("/dev/full"));
     const fs::path target = tmp / "summary.json";
@@ -400,7 +375,7 @@ TEST_CASE("robustness: a full device or an impossible folder gives a clear error
 }
 
 TEST_CASE("robustness: a numerical fault stops the run at once: exit 3, step, time and cause named, last_good.h5, no bad data") {
-  TempDir tmp("fault");
+  TempDir tmp("rob", "fault");
   const fs::path o = tmp / "o";
   std::vector<std::string> args = {"run", kCase, "-q", "--no-plots", "-o", o.string(), "--set", "time.allow_unstable=true",
                                    "--set", "model.fracture=false"};
@@ -425,7 +400,7 @@ TEST_CASE("robustness: a numerical fault stops the run at once: exit 3, step, ti
   CHECK(s["status"] == "unstable");
   // Everything written holds finite numbers only: the snapshots before the fault, the history
   // rows, and the last good state.
-  for (const fs::path f : {o / "fields.h5", o / "last_good.h5"}) {
+  for (const fs::path& f : {o / "fields.h5", o / "last_good.h5"}) {
     const auto d = h5_datasets(f);
     CHECK(d.size() >= 2);
     for (const auto& [name, v] : d) {

@@ -1,0 +1,68 @@
+// Small helpers the test suites share: files, temporary folders, shell commands.
+#pragma once
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <system_error>
+#include <vector>
+
+#include <fmt/core.h>
+
+namespace pdlab::test {
+
+namespace fs = std::filesystem;
+
+inline bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+
+inline std::string read_text(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+inline void write_text(const fs::path& p, const std::string& text) {
+  std::ofstream out(p, std::ios::binary);
+  out << text;
+}
+
+inline std::vector<std::string> lines(const std::string& text) {
+  std::vector<std::string> out;
+  std::istringstream in(text);
+  for (std::string l; std::getline(in, l);) out.push_back(l);
+  return out;
+}
+
+// Run a shell command; its exit status (WEXITSTATUS), or -1 if it did not exit normally.
+inline int shell(const std::string& cmd) {
+  const int rc = std::system(cmd.c_str());
+  if (rc == -1 || !WIFEXITED(rc)) return -1;
+  return WEXITSTATUS(rc);
+}
+
+inline std::string quote(const fs::path& p) { return fmt::format("'{}'", p.string()); }
+
+// A fresh, empty folder under the system's temp folder, named by suite, tag and process, removed
+// at the end of the test (kept when PDLAB_KEEP_TEST_DIRS is set, for a look after a failure).
+struct TempDir {
+  fs::path path;
+  TempDir(const std::string& suite, const std::string& tag) {
+    path = fs::temp_directory_path() / fmt::format("pdlab_{}_{}_{}", suite, tag, ::getpid());
+    fs::remove_all(path);
+    fs::create_directories(path);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    if (!std::getenv("PDLAB_KEEP_TEST_DIRS")) fs::remove_all(path, ec);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  fs::path operator/(const std::string& name) const { return path / name; }
+};
+
+}  // namespace pdlab::test
