@@ -450,17 +450,24 @@ static std::set<std::pair<uint32_t, uint32_t>> removed(const System& s) {
   return out;
 }
 
-TEST_CASE("pre-cracks: an 8 x 8 grid, m = 2, crack x = 4 from y = 0 to 4 removes 40 directed bonds (hand count)") {
-  // Points at half-integers, bonds up to length 2 (no partial volumes). Bonds across x = 4 below
-  // y = 4: per row, (3.5 -> 4.5), (2.5 -> 4.5), (3.5 -> 5.5): 4 rows x 3 = 12 pairs; diagonals
-  // (3.5, r + 0.5) <-> (4.5, r + 1.5) and the mirror, crossing at y = r + 1 for r = 0..3:
-  // 4 x 2 = 8 pairs (the two at y = 4 touch the tip and count). 20 pairs = 40 directed bonds.
+// An 8 x 8 plate of unit spacing (points at half-integers), m = 2, no partial volumes: bond
+// counts across a line can be done by hand.
+static Plate unit_grid_8x8() {
   Plate p;
   p.length = p.width = 8.0;
   p.dx = 1.0;
   p.m = 2;
   p.partial_volume = false;
   p.E = 1.0, p.rho = 1.0, p.G0 = 1.0;
+  return p;
+}
+
+TEST_CASE("pre-cracks: an 8 x 8 grid, m = 2, crack x = 4 from y = 0 to 4 removes 40 directed bonds (hand count)") {
+  // Points at half-integers, bonds up to length 2 (no partial volumes). Bonds across x = 4 below
+  // y = 4: per row, (3.5 -> 4.5), (2.5 -> 4.5), (3.5 -> 5.5): 4 rows x 3 = 12 pairs; diagonals
+  // (3.5, r + 0.5) <-> (4.5, r + 1.5) and the mirror, crossing at y = r + 1 for r = 0..3:
+  // 4 x 2 = 8 pairs (the two at y = 4 touch the tip and count). 20 pairs = 40 directed bonds.
+  Plate p = unit_grid_8x8();
   p.extra = "[[crack]]\nfrom = [4.0, 0.0]\nto = [4.0, 4.0]\n";
   System sys(p.config());
   CHECK(sys.n() == 64);
@@ -533,12 +540,7 @@ TEST_CASE("pre-cracks: a crack exactly through a column of points cuts as many b
   // count for x = 4, bonds up to length 2: per row (3.5 -> 4.5), (2.5 -> 4.5), (3.5 -> 5.5), 8 rows
   // x 3 = 24 pairs; diagonals (3.5, r + 0.5) <-> (4.5, r + 1.5) and the mirror, r = 0..6: 14 pairs.
   // 38 pairs = 76 directed bonds.
-  Plate p;
-  p.length = p.width = 8.0;
-  p.dx = 1.0;
-  p.m = 2;
-  p.partial_volume = false;
-  p.E = 1.0, p.rho = 1.0, p.G0 = 1.0;
+  Plate p = unit_grid_8x8();
   const auto cut = [&](double x) {
     Plate q = p;
     q.extra = fmt::format("[[crack]]\nfrom = [{0}, 0.0]\nto = [{0}, 8.0]\n", x);
