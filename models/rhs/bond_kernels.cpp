@@ -8,7 +8,9 @@
 // GCC 12's intrinsic headers seed results with _mm*_undefined_*(), which -Wmaybe-uninitialized
 // reports at the header's lines once inlined here: a known false positive.
 #pragma GCC diagnostic push
+#if !defined(__clang__)  // clang (the fuzz build) has no such warning and would warn about the name
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 #include <immintrin.h>
 
 #include <algorithm>
