@@ -39,6 +39,17 @@ void write_file_atomic(const std::string& path, const std::string& text) {
   }
   if (std::rename(tmp.c_str(), path.c_str()) != 0)
     throw std::runtime_error(fmt::format("cannot rename {} to {}: {}", tmp, path, std::strerror(errno)));
+  // The rename is durable only once the folder's entry is on disk: fsync the folder too. Some
+  // file systems cannot fsync a folder (EINVAL): the rename then stands as the best they offer.
+  const std::string parent = std::filesystem::path(path).parent_path().string();
+  const int dfd = ::open(parent.empty() ? "." : parent.c_str(), O_RDONLY | O_DIRECTORY);
+  if (dfd >= 0) {
+    const int rc = ::fsync(dfd);
+    const int e = errno;
+    ::close(dfd);
+    if (rc != 0 && e != EINVAL)
+      throw std::runtime_error(fmt::format("cannot sync the folder of {}: {}", path, std::strerror(e)));
+  }
 }
 
 static void check(herr_t s, const char* what) {
