@@ -1,5 +1,6 @@
 // Restart files: layout and atomic writes (checkpoint.hpp).
 #include "pdlab/checkpoint.hpp"
+#include "pdlab/output.hpp"
 
 #include <fcntl.h>
 #include <unistd.h>
@@ -53,18 +54,6 @@ struct Reader {
     return r;
   }
 };
-
-[[noreturn]] void sys_fail(const std::string& what, const std::string& path) {
-  throw std::runtime_error(fmt::format("cannot {} {}: {}", what, path, std::strerror(errno)));
-}
-
-void fsync_dir(const std::string& dir) {
-  const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY);
-  if (fd < 0) sys_fail("open folder", dir);
-  const int rc = ::fsync(fd);
-  ::close(fd);
-  if (rc != 0) sys_fail("fsync folder", dir);
-}
 
 std::vector<fs::path> checkpoint_files(const std::string& out_dir) {
   std::vector<fs::path> files;
@@ -129,43 +118,7 @@ std::string write_checkpoint(const std::string& out_dir, long step, const Checkp
   fs::create_directories(dir, ec);
   if (ec) throw std::runtime_error(fmt::format("cannot create {}: {}", dir.string(), ec.message()));
   const std::string path = (dir / fmt::format("step_{:012d}.ckpt", step)).string();
-  const std::string tmp = path + ".tmp";
-  const std::string bytes = serialize_checkpoint(c);
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  if (fd < 0) sys_fail("write", tmp);
-  size_t done = 0;
-  while (done < bytes.size()) {
-    const ssize_t w = ::write(fd, bytes.data() + done, bytes.size() - done);
-    if (w < 0) {
-      if (errno == EINTR) continue;
-      const int e = errno;
-      ::close(fd);
-      ::unlink(tmp.c_str());
-      errno = e;
-      sys_fail("write", tmp);
-    }
-    done += static_cast<size_t>(w);
-  }
-  if (::fsync(fd) != 0) {
-    const int e = errno;
-    ::close(fd);
-    ::unlink(tmp.c_str());
-    errno = e;
-    sys_fail("fsync", tmp);
-  }
-  if (::close(fd) != 0) {
-    const int e = errno;
-    ::unlink(tmp.c_str());
-    errno = e;
-    sys_fail("close", tmp);
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    const int e = errno;
-    ::unlink(tmp.c_str());
-    errno = e;
-    sys_fail("rename to " + path, tmp);
-  }
-  fsync_dir(dir.string());
+  write_file_atomic(path, serialize_checkpoint(c));  // temporary file, fsync, rename, fsync of the folder
   auto files = checkpoint_files(out_dir);
   for (size_t i = 0; i + static_cast<size_t>(std::max(keep, 1)) < files.size(); ++i) fs::remove(files[i], ec);
   return path;

@@ -20,25 +20,31 @@ namespace pdlab {
 
 void write_file_atomic(const std::string& path, const std::string& text) {
   const std::string tmp = path + ".tmp";
+  // Every failure removes the temporary file and names the step and the file.
+  const auto fail = [&](const std::string& what, int e) {
+    ::unlink(tmp.c_str());
+    throw std::runtime_error(fmt::format("cannot {}: {}", what, std::strerror(e)));
+  };
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   if (fd < 0) throw std::runtime_error(fmt::format("cannot write {}: {}", tmp, std::strerror(errno)));
   size_t done = 0;
   while (done < text.size()) {
     const ssize_t w = ::write(fd, text.data() + done, text.size() - done);
     if (w < 0) {
+      if (errno == EINTR) continue;
       const int e = errno;
       ::close(fd);
-      ::unlink(tmp.c_str());
-      throw std::runtime_error(fmt::format("cannot write {}: {}", tmp, std::strerror(e)));
+      fail("write " + tmp, e);
     }
     done += static_cast<size_t>(w);
   }
-  if (::fsync(fd) != 0 || ::close(fd) != 0) {
-    ::unlink(tmp.c_str());
-    throw std::runtime_error(fmt::format("cannot write {}: {}", tmp, std::strerror(errno)));
+  if (::fsync(fd) != 0) {
+    const int e = errno;
+    ::close(fd);
+    fail("fsync " + tmp, e);
   }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0)
-    throw std::runtime_error(fmt::format("cannot rename {} to {}: {}", tmp, path, std::strerror(errno)));
+  if (::close(fd) != 0) fail("close " + tmp, errno);
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) fail("rename " + tmp + " to " + path, errno);
   // The rename is durable only once the folder's entry is on disk: fsync the folder too. Some
   // file systems cannot fsync a folder (EINVAL): the rename then stands as the best they offer.
   const std::string parent = std::filesystem::path(path).parent_path().string();

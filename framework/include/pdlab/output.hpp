@@ -50,7 +50,8 @@ private:
   std::vector<Snap> snaps_;
 };
 
-// Write `text` to `path` through a temporary file, fsync and rename. Throws std::runtime_error.
+// Write `text` (any bytes) to `path` through a temporary file, fsync, rename and fsync of the
+// folder; on failure the temporary file is removed. Throws std::runtime_error naming the step.
 void write_file_atomic(const std::string& path, const std::string& text);
 
 }  // namespace pdlab
