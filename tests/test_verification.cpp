@@ -84,6 +84,16 @@ std::unique_ptr<Integrator> make_verlet() {
   return info->make(default_params(info->params));
 }
 
+// `steps` velocity-Verlet steps of size h from t = 0, with sys.after_step as the caller set it
+// (cleared afterwards); returns the steps taken.
+long run_verlet(System& sys, double h, long steps) {
+  auto vv = make_verlet();
+  vv->init(sys, 0.0, h);
+  vv->advance_to(static_cast<double>(steps) * h);
+  sys.after_step = nullptr;
+  return vv->steps();
+}
+
 // Runs a scope on one thread: the integrator tests take thousands of steps on a 400-point plate,
 // where OpenMP's barriers cost more than the work (and far more on a loaded machine).
 struct SingleThread {
@@ -795,11 +805,7 @@ TEST_CASE("velocity Verlet: free vibration conserves energy over 10000 steps at 
     if (step <= 1000) first = std::max(first, dp);
     if (step > steps - 1000) last = std::max(last, dp);
   };
-  auto vv = make_verlet();
-  vv->init(sys, 0.0, h);
-  vv->advance_to(static_cast<double>(steps) * h);
-  sys.after_step = nullptr;
-  CHECK(vv->steps() == steps);
+  CHECK(run_verlet(sys, h, steps) == steps);
   MESSAGE(fmt::format("velocity Verlet, 20 x 20 plate, h = stable_dt/2 = {:.4g} s, {} steps: max |H~ - H~0|/H~0 = {:.2e}; "
                       "plain KE + SE: max deviation {:.2e} (first 1000 steps {:.2e}, last 1000 steps {:.2e})",
                       h, steps, worst_mod, worst_plain, first, last));
@@ -944,11 +950,7 @@ TEST_CASE("velocity Verlet: total energy KE + SE within 1e-4 over 10000 steps at
   sys.after_step = [&](long step, double, const double*, const double*) {
     if (step % 10 == 0) worst = std::max(worst, std::abs(total_energy(sys) - e0) / e0);
   };
-  auto vv = make_verlet();
-  vv->init(sys, 0.0, h);
-  vv->advance_to(static_cast<double>(steps) * h);
-  sys.after_step = nullptr;
-  CHECK(vv->steps() == steps);
+  CHECK(run_verlet(sys, h, steps) == steps);
   MESSAGE(fmt::format("velocity Verlet, 200 x 20 mm bar, filtered first axial mode, h = stable_dt/2, 10000 steps: "
                       "max |E - E0|/E0 = {:.3e}", worst));
   CHECK(worst < 1e-4);
