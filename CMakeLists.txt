@@ -41,8 +41,11 @@ file(GLOB_RECURSE PDLAB_MODEL_SOURCES CONFIGURE_DEPENDS models/*.cpp)
 add_library(pdlab_core SHARED ${PDLAB_FRAMEWORK_SOURCES} ${PDLAB_MODEL_SOURCES})
 add_library(pdlab::pdlab ALIAS pdlab_core)
 set_target_properties(pdlab_core PROPERTIES OUTPUT_NAME pdlab EXPORT_NAME pdlab)
-# The mixed-precision bond loops round alike on every instruction set: no implicit FMA contraction.
-set_source_files_properties(models/rhs/bond_kernels.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+# The mixed-precision bond loops round alike on every instruction set, and velocity Verlet's point
+# updates alike whether folded into the bond pass (bond_based.cpp) or not (system.cpp): no
+# implicit FMA contraction.
+set_source_files_properties(models/rhs/bond_kernels.cpp models/rhs/bond_based.cpp framework/src/system.cpp
+                            PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 target_include_directories(pdlab_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/framework/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>

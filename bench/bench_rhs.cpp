@@ -8,7 +8,8 @@
 //   BM_rhs_avx2, BM_rhs_scalar   the mixed loops forced to a narrower instruction set
 //   BM_fused_double   break_and_accelerate() with [model.bond_based] precision = "double"
 //   BM_energy         strain_energy_density(), mixed (what each history sample costs)
-//   BM_vv_updates     velocity Verlet's vector updates of one step (kick, drift, kick)
+//   BM_verlet_step    one whole velocity-Verlet step (System::verlet_step): kick and drift, break +
+//                     force, kick, with the point updates folded into the fused pass
 //   BM_register_limit the grouped AVX-512 loop's instructions on register data: its arithmetic limit
 //   BM_plain_fused    the plain fused scalar loop of issue 8 (force and break test in one pass,
 //                     float bond constants, double positions, CSR order), kept for comparison
@@ -16,8 +17,9 @@
 //   BM_whole_run      (runs first) `pdlab run experiments/rousseau_single.toml` as a child process, asking for
 //                     summary.json only (no snapshots, no plots): process wall time, the stepping
 //                     time summary.json reports, the child's peak memory (wait4 ru_maxrss), and
-//                     the framework's share: 1 - evaluations x (fused pass timed right after the
-//                     run, same threads) / stepping time, median over the repetitions
+//                     the framework's share: 1 - steps x (one BM_verlet_step timed right after the
+//                     run, same threads) / stepping time, median over the repetitions; and the
+//                     share beyond the RHS alone, with fused passes in place of whole steps
 // `pdlab bench` runs this with --benchmark_repetitions (default 5) and this program then prints a
 // summary of the medians: rates per thread count, ratios against the plain loops, the framework's
 // share of a run, peak memory and bytes per bond.
@@ -131,28 +133,20 @@ void BM_energy(benchmark::State& st) {
   count(st, static_cast<double>(S.bonds.size()));
 }
 
-// Velocity Verlet's own vector work per step (models/integrator/velocity_verlet.cpp): the half
-// kick and drift, then the second half kick, over the 2n components; the same OpenMP loops.
-void BM_vv_updates(benchmark::State& st) {
+// One whole velocity-Verlet step as a run takes it (System::verlet_step: kick and drift folded
+// into the pass that makes the float copy of u, break + force, the closing kick where each row's
+// acceleration is written, the loaded points' kick redone), with zero step sizes so that the state
+// stays as it is between repetitions.
+void BM_verlet_step(benchmark::State& st) {
   omp_set_num_threads(static_cast<int>(st.range(0)));
   pdlab::System& S = paper_plate();
-  const long m = static_cast<long>(2 * S.n());
-  std::vector<double> a(2 * S.n(), 1.0);
-  double* u = S.u();
-  double* v = S.v();
-  const double half = 0.0, h = 0.0;  // zero steps: the state does not drift between repetitions
+  std::vector<double> a(2 * S.n(), 0.0);
+  S.verlet_step(0.0, 0.0, 0.0, 0.0, a.data());
   for (auto _ : st) {
-#pragma omp parallel for schedule(static)
-    for (long k = 0; k < m; ++k) {
-      v[k] += half * a[k];
-      u[k] += h * v[k];
-    }
-#pragma omp parallel for schedule(static)
-    for (long k = 0; k < m; ++k) v[k] += half * a[k];
-    benchmark::DoNotOptimize(u);
-    benchmark::DoNotOptimize(v);
+    S.verlet_step(0.0, 0.0, 0.0, 0.0, a.data());
+    benchmark::DoNotOptimize(a.data());
   }
-  count(st, static_cast<double>(S.bonds.size()));  // per step, for the summary's time
+  count(st, static_cast<double>(S.bonds.size()));
 }
 
 // The arithmetic limit of the grouped AVX-512 loop: its instruction sequence per 16 bonds
@@ -305,19 +299,28 @@ ChildRun run_child(int threads, const std::string& out, const std::vector<std::s
   return r;
 }
 
-// Median wall time of one fused pass (break + force, mixed) on the paper plate.
-double median_pass_seconds(int threads) {
+// Median wall times of one fused pass (break + force, mixed: the RHS alone) and of one whole
+// velocity-Verlet step (BM_verlet_step) on the paper plate, interleaved.
+std::pair<double, double> median_pass_and_step_seconds(int threads) {
   omp_set_num_threads(threads);
   pdlab::System& S = paper_plate();
-  std::vector<double> a(2 * S.n()), t;
+  std::vector<double> a(2 * S.n(), 0.0);
+  std::vector<double> tp, ts;
   bool tip = false;
   for (int k = 0; k < 42; ++k) {
-    const auto t0 = std::chrono::steady_clock::now();
+    auto t0 = std::chrono::steady_clock::now();
     benchmark::DoNotOptimize(S.rhs_model->break_and_accelerate(S.u(), a.data(), S.near_tip, &tip));
-    if (k > 0) t.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    auto t1 = std::chrono::steady_clock::now();
+    S.verlet_step(0.0, 0.0, 0.0, 0.0, a.data());
+    const auto t2 = std::chrono::steady_clock::now();
+    if (k > 0) {
+      tp.push_back(std::chrono::duration<double>(t1 - t0).count());
+      ts.push_back(std::chrono::duration<double>(t2 - t1).count());
+    }
   }
-  std::sort(t.begin(), t.end());
-  return t[t.size() / 2];
+  std::sort(tp.begin(), tp.end());
+  std::sort(ts.begin(), ts.end());
+  return {tp[tp.size() / 2], ts[ts.size() / 2]};
 }
 
 // The whole run, repeated; each repetition also times the fused pass right after it (above).
@@ -326,17 +329,20 @@ void BM_whole_run(benchmark::State& st) {
   const std::string out = "/tmp/pdlab_bench_run_" + std::to_string(getpid());
   double wall = 0, stepping = 0, setup = 0, maxrss = 0, evals = 0, bonds = 0, cpu = 0;
   try {
-    std::vector<double> shares;
+    std::vector<double> shares, beyond_rhs;
     for (auto _ : st) {
       const ChildRun r = run_child(threads, out, {});
       st.SetIterationTime(r.wall);
       const auto& s = r.summary;
-      // The framework's share of this run: its stepping time against the fused pass timed right
-      // after it, on as many threads (median of 41 passes), so both see the same machine load.
-      // The first run's peak memory is the one reported: once the plate exists in this process
-      // a forked child counts it as its own.
-      shares.push_back(1.0 - s["rhs_evaluations"].get<double>() * median_pass_seconds(threads) /
-                                 s["wall_time_s"].get<double>());
+      // The framework's share of this run: its stepping time against whole velocity-Verlet steps
+      // timed right after it, on as many threads (median of 41), so both see the same machine
+      // load; and, beyond the RHS alone, against fused passes (the integrator's point updates
+      // then count as overhead too). The first run's peak memory is the one reported: once the
+      // plate exists in this process a forked child counts it as its own.
+      const auto [pass, step] = median_pass_and_step_seconds(threads);
+      const double stepping_s = s["wall_time_s"].get<double>();
+      shares.push_back(1.0 - s["steps"].get<double>() * step / stepping_s);
+      beyond_rhs.push_back(1.0 - s["rhs_evaluations"].get<double>() * pass / stepping_s);
       wall += r.wall;
       cpu += r.cpu;
       stepping += s["wall_time_s"].get<double>();
@@ -346,7 +352,9 @@ void BM_whole_run(benchmark::State& st) {
       if (maxrss == 0) maxrss = r.maxrss;
     }
     std::sort(shares.begin(), shares.end());
+    std::sort(beyond_rhs.begin(), beyond_rhs.end());
     if (!shares.empty()) st.counters["framework_share"] = shares[shares.size() / 2];
+    if (!beyond_rhs.empty()) st.counters["beyond_rhs_share"] = beyond_rhs[beyond_rhs.size() / 2];
   } catch (const std::exception& e) {
     st.SkipWithError(e.what());
   }
@@ -434,14 +442,15 @@ void print_summary(const Collector& c) {
     std::printf("whole run, %d thread%s: pdlab run %.2f s wall (setup %.2f s, stepping %.2f s), %.3g bond updates/s "
                 "over the stepping", t, t > 1 ? "s" : "", C.at("process_wall_s").value, C.at("setup_s").value, step,
                 C.at("bond_updates_per_s").value);
-    if (C.count("framework_share"))
-      std::printf("; framework %.1f%% of the stepping (each run against fused passes timed right after it)",
-                  100.0 * C.at("framework_share").value);
     std::printf("\n");
-    const Collector::Result* vv = get("BM_vv_updates", t);
+    if (C.count("framework_share"))
+      std::printf("  framework (loads, observers, samples, output) %.1f%% of the stepping, against whole velocity-Verlet "
+                  "steps timed right after each run; everything beyond the RHS alone %.1f%%, against fused passes\n",
+                  100.0 * C.at("framework_share").value, 100.0 * C.at("beyond_rhs_share").value);
+    const Collector::Result* vv = get("BM_verlet_step", t);
     if (k && vv)
-      std::printf("  velocity Verlet's own vector updates: %.1f us per step = %.1f%% of a fused pass (medians)\n",
-                  1e6 * vv->seconds, 100.0 * vv->seconds / k->seconds);
+      std::printf("  one velocity-Verlet step %.0f us = %.3f x a fused pass (medians): its point updates cost %.1f%%\n",
+                  1e6 * vv->seconds, vv->seconds / k->seconds, 100.0 * (vv->seconds / k->seconds - 1.0));
     const double bonds = C.at("bonds").value, rss = C.at("peak_rss_bytes").value;
     if (t == 1)
       std::printf("memory: peak RSS of pdlab run %.1f MiB = %.1f B per directed bond (all arrays, %.0f bonds); the "
@@ -460,7 +469,7 @@ BENCHMARK(BM_rhs)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_rhs_avx2)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_rhs_scalar)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_fused_double)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_vv_updates)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_verlet_step)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_energy)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_register_limit)->Arg(1)->UseRealTime()->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_plain_fused)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);

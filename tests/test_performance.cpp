@@ -4,10 +4,13 @@
 //      broken flags on 1, 2 and 3 threads, in mixed and in double precision; and bit-identical
 //      across the mixed loops' instruction sets (scalar, AVX2, AVX-512, as this CPU has them),
 //      which bond_kernels.hpp promises (same IEEE operations, same summation order).
-//   2. twin bonds in mixed precision: with stretches spread around s0, a bond and its twin break
+//   2. velocity Verlet's step folded into the mixed pass (System::verlet_step) against the same
+//      operations in turn, bit for bit, with loads, breaking, energy at samples and the damage
+//      kept up to date row by row.
+//   3. twin bonds in mixed precision: with stretches spread around s0, a bond and its twin break
 //      in the same pass, in break_bonds and in the fused pass; the mixed break decisions agree
 //      with double ones except for bonds whose stretch lies within float rounding of s0.
-//   3. rousseau_single at paper resolution (experiments/rousseau_single.toml), mixed against an
+//   4. rousseau_single at paper resolution (experiments/rousseau_single.toml), mixed against an
 //      all-double run: the same crack initiation step and damage differing in < 0.5% of the
 //      points at the end (the issue's criterion).
 #include <doctest/doctest.h>
@@ -120,6 +123,69 @@ TEST_CASE("threads: the scalar, AVX2 and AVX-512 mixed loops give bit-identical 
     ++compared;
   }
   CHECK(compared >= 1);  // "auto" always runs
+}
+
+TEST_CASE("velocity Verlet: the step folded into the mixed pass equals kick, drift, break + force, kick in turn, bit for bit") {
+  // System::verlet_step hands the point updates to the model (bond_based.cpp: the drift in the
+  // pass that makes the float copy of u, the closing kick where each row's acceleration is
+  // written; the System redoes the loaded points' kick). It promises the same numbers as the
+  // operations one after the other; here with a traction and a ramped velocity load, bonds
+  // breaking, the strain energy taken from the fused pass at samples, and the damage kept up to
+  // date row by row against one full recount.
+  register_builtin_plugins();
+  const std::string velocity_load =
+      "[[load]]\nkind = \"velocity\"\nbox = [[0.0, 0.0], [0.004, 0.002]]\nvelocity = [0.0, -2.0]\n"
+      "history = [[0.0, 0.0], [5.0e-6, 1.0]]\n";
+  for (const bool fracture : {true, false}) {
+    for (const char* simd : {"scalar", "avx2", "avx512"}) {
+      if (!isa_available(simd)) continue;
+      CAPTURE(fracture);
+      CAPTURE(simd);
+      std::string text = cracked_plate(fmt::format("simd = \"{}\"", simd)) + velocity_load;
+      if (!fracture) text.replace(text.find("fracture = true"), 15, "fracture = false");
+      const ExperimentConfig cfg = load_experiment_text(text, "perf_plate.toml");
+      System A(cfg), B(cfg);
+      const size_t m = 2 * A.n();
+      std::vector<double> aA(m), aB(m), WA, WB;
+      A.acceleration(0.0, A.u(), aA.data());
+      B.acceleration(0.0, B.u(), aB.data());
+      const double h = *cfg.time.dt, half = 0.5 * h;
+      bool energies_same = true, checked_finite = true;
+      int samples = 0;
+      for (int step = 1; step <= 500; ++step) {
+        const double t1 = step * h;
+        const bool sample = step % 50 == 0;
+        if (sample) A.want_strain_energy_at(t1);
+        A.verlet_step(t1, half, h, half, aA.data());
+        checked_finite = checked_finite && A.take_state_check() == System::StateCheck::finite;
+        double *u = B.u(), *v = B.v();
+        for (size_t k = 0; k < m; ++k) {
+          v[k] += half * aB[k];
+          u[k] += h * v[k];
+        }
+        B.break_and_accelerate(t1, u, aB.data());
+        for (size_t k = 0; k < m; ++k) v[k] += half * aB[k];
+        if (sample) {
+          A.strain_energy_density(WA);  // from the fused pass
+          B.strain_energy_density(WB);  // the energy loop on its own
+          energies_same = energies_same && same_bits(WA, WB) && A.strain_energy() == B.strain_energy();
+          A.damage();  // brought up to date from the rows that lost bonds since the last sample
+          ++samples;
+        }
+      }
+      CHECK(samples == 10);
+      CHECK(checked_finite);
+      CHECK(energies_same);
+      CHECK(same_bits(A.state, B.state));
+      CHECK(same_bits(aA, aB));
+      CHECK(A.bonds.broken == B.bonds.broken);
+      CHECK(A.broken_directed == B.broken_directed);
+      CHECK(A.initiation_time == B.initiation_time);
+      if (fracture) CHECK(A.broken_directed > 100);
+      else CHECK(A.broken_directed == 0);
+      CHECK(same_bits(A.damage(), B.damage()));  // row by row against B's single full count
+    }
+  }
 }
 
 TEST_CASE("twins: in mixed precision a bond and its twin break in the same pass; decisions match double's") {

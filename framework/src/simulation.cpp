@@ -23,6 +23,7 @@
 
 #include "pdlab/checkpoint.hpp"
 #include "pdlab/error.hpp"
+#include "pdlab/finite.hpp"
 #include "pdlab/integrator.hpp"
 #include "pdlab/output.hpp"
 #include "pdlab/system.hpp"
@@ -290,9 +291,10 @@ RunResult run_experiment(const ExperimentConfig& cfg, const RunOptions& opt) {
     S.rhs_evaluations = ck->meta.at("rhs_evaluations").get<long>();
     S.broken_directed = ck->meta.at("broken_directed").get<size_t>();
     S.initiation_time = opt_of(ck->meta.at("initiation_time"));
-    S.damage_dirty = true;
+    S.invalidate_damage();
   }
   const double setup_s = std::chrono::duration<double>(Clock::now() - t_setup0).count();
+  S.model_seconds = 0;  // the stepping's share only (init's first evaluation is set-up)
 
   // --- per-step observers: probes, work of loads (trapezoid), non-finite state ---
   double work = 0, last_power = S.load_power(t0, S.v()), last_t = t0;
@@ -309,16 +311,15 @@ RunResult run_experiment(const ExperimentConfig& cfg, const RunOptions& opt) {
     last_power = p, last_t = t;
     for (auto& pr : probes)
       if (!pr.arrival && std::hypot(v[2 * pr.index], v[2 * pr.index + 1]) > pr.spec.threshold) pr.arrival = t;
-    // Non-finite <=> all exponent bits set: on the high 32-bit word, (hi & 0x7ff00000) + 0x00100000
-    // carries into bit 31 exactly then. Integer operations, so the loop vectorises (std::isfinite
-    // does not at the baseline x86-64 target, and cost 4% of a run).
+    // The step may have checked its new state on the way (System::verlet_step); else scan it.
     uint32_t bad = 0;
-    const double* y = S.state.data();
+    const System::StateCheck check = S.take_state_check();
+    if (check == System::StateCheck::unchecked) {
+      const double* y = S.state.data();
 #pragma omp parallel for schedule(static) reduction(| : bad)
-    for (long k = 0; k < n2; ++k) {
-      uint64_t b;
-      std::memcpy(&b, y + k, sizeof b);
-      bad |= ((static_cast<uint32_t>(b >> 32) & 0x7ff00000u) + 0x00100000u) & 0x80000000u;
+      for (long k = 0; k < n2; ++k) bad |= nonfinite_bit(y[k]);
+    } else {
+      bad = check == System::StateCheck::nonfinite;
     }
     if (bad)
       throw UnstableError(fmt::format("the state became non-finite (NaN or Inf) at step {}, t = {:.6g} s; likely cause: {}",
@@ -360,7 +361,7 @@ RunResult run_experiment(const ExperimentConfig& cfg, const RunOptions& opt) {
   for (double t : stops)
     if (uniq.empty() || t - uniq.back() > 1e-9 * dt) uniq.push_back(t);
 
-  std::vector<double> D, W, buf;
+  std::vector<double> W;
   // The last state that passed the fault checks (at a history sample), for last_good.h5.
   std::vector<double> good_state = S.state;
   double good_t = t0;
@@ -406,6 +407,7 @@ RunResult run_experiment(const ExperimentConfig& cfg, const RunOptions& opt) {
     m["snapshot_times"] = snap_times;
     m["history"] = hist_text;
     m["wall_time_s"] = wall_before + std::chrono::duration<double>(Clock::now() - t_run0).count();
+    m["model_time_s"] = (ck ? ck->meta.value("model_time_s", 0.0) : 0.0) + S.model_seconds;
     nlohmann::json pa = nlohmann::json::array(), tj = nlohmann::json::array();
     for (const auto& p : probes) pa.push_back(json_or_null(p.arrival));
     for (const auto& tr : tracks) tj.push_back(track_to_json(tr));
@@ -413,14 +415,8 @@ RunResult run_experiment(const ExperimentConfig& cfg, const RunOptions& opt) {
     last_ckpt_path = write_checkpoint(opt.out_dir, integ->steps(), c);
   };
   auto sample = [&](double t, bool is_hist, bool is_snap) {
-    if (is_hist || is_snap) {
-      if (!tracks.empty() && (S.damage_dirty || D.empty())) {
-        S.damage(D);
-        S.damage_dirty = false;
-      }
-    }
     if (is_hist) {
-      if (!tracks.empty()) track_cracks(S, D, cfg.output.tip_damage, tracks, t, cfg.output.speed_window);
+      if (!tracks.empty()) track_cracks(S, S.damage(), cfg.output.tip_damage, tracks, t, cfg.output.speed_window);
       const double K = S.kinetic_energy(), U = S.strain_energy();
       const double bound = cfg.time.energy_bound * std::max({work, e_floor_ref, 1e-30});
       if (K + U > bound)
@@ -446,8 +442,7 @@ RunResult run_experiment(const ExperimentConfig& cfg, const RunOptions& opt) {
       std::vector<FieldData> out;
       for (const auto& f : cfg.output.fields) {
         if (f == "damage") {
-          if (tracks.empty()) S.damage(D);
-          out.push_back({f, 1, D.data()});
+          out.push_back({f, 1, S.damage().data()});
         } else if (f == "strain_energy_density") {
           S.strain_energy_density(W);
           out.push_back({f, 1, W.data()});
@@ -471,14 +466,17 @@ RunResult run_experiment(const ExperimentConfig& cfg, const RunOptions& opt) {
       sample(0.0, false, true);
       ++snap_next;
     }
+    const bool energy_field = fields && std::find(cfg.output.fields.begin(), cfg.output.fields.end(),
+                                                  "strain_energy_density") != cfg.output.fields.end();
     for (; stop_i < uniq.size(); ++stop_i) {
       const double t = uniq[stop_i];
-      integ->advance_to(t);
       const bool is_snap = snap_next < cfg.output.snapshots.size() &&
                            std::abs(cfg.output.snapshots[snap_next] - t) <= 1e-9 * dt;
+      const bool is_hist = std::abs(std::remainder(t, hi)) <= 1e-9 * dt || t == end;
+      if (is_hist || (is_snap && energy_field)) S.want_strain_energy_at(t);
+      integ->advance_to(t);
       if (is_snap) ++snap_next;
       while (snap_next < cfg.output.snapshots.size() && std::abs(cfg.output.snapshots[snap_next] - t) <= 1e-9 * dt) ++snap_next;
-      const bool is_hist = std::abs(std::remainder(t, hi)) <= 1e-9 * dt || t == end;
       sample(t, is_hist, is_snap);
     }
   } catch (const UnstableError& e) {
@@ -488,11 +486,9 @@ RunResult run_experiment(const ExperimentConfig& cfg, const RunOptions& opt) {
     // The last good state, for inspection; the files already written hold good data only.
     try {
       FieldWriter lg(opt.out_dir, S.points, "last_good");
-      std::vector<double> Dg;
-      S.damage(Dg);
       lg.write_snapshot(good_t, {{"displacement", 2, good_state.data()},
                                  {"velocity", 2, good_state.data() + 2 * S.n()},
-                                 {"damage", 1, Dg.data()}});
+                                 {"damage", 1, S.damage().data()}});
       message += fmt::format(" (last good state: t = {:.6g} s, step {}, in last_good.h5)", good_t, good_step);
     } catch (const std::exception& w) {
       message += fmt::format(" (last_good.h5 could not be written: {})", w.what());
@@ -553,6 +549,7 @@ RunResult run_experiment(const ExperimentConfig& cfg, const RunOptions& opt) {
   s["threads"] = omp_get_max_threads();
   s["setup_time_s"] = setup_s;
   s["wall_time_s"] = wall_before + run_s;
+  s["model_time_s"] = (ck ? ck->meta.value("model_time_s", 0.0) : 0.0) + S.model_seconds;
   s["rhs_evaluations"] = S.rhs_evaluations;
   s["bond_updates_per_s"] = run_s > 0 ? static_cast<double>(S.rhs_evaluations) * static_cast<double>(S.bonds.size()) / run_s : 0.0;
   json pj = json::object();

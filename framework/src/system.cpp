@@ -3,12 +3,15 @@
 #include "pdlab/system.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 #include <fmt/core.h>
 
 #include "pdlab/error.hpp"
+#include "pdlab/finite.hpp"
 #include "pdlab/integrator.hpp"
 #include "pdlab/neighbors.hpp"
 
@@ -29,6 +32,15 @@ static double point_segment_distance(double px, double py, double ax, double ay,
   const double cx = ax + t * vx - px, cy = ay + t * vy - py;
   return std::sqrt(cx * cx + cy * cy);
 }
+
+namespace {
+// Adds the wall time of its scope to a counter.
+struct ScopeTimer {
+  double& total;
+  std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
+  ~ScopeTimer() { total += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); }
+};
+}  // namespace
 
 System::System(const ExperimentConfig& cfg) : cfg_(cfg) {
   register_builtin_plugins();
@@ -182,7 +194,15 @@ System::System(const ExperimentConfig& cfg) : cfg_(cfg) {
     }
   }
 
+  for (const auto& L : tractions) load_points_.insert(load_points_.end(), L.idx.begin(), L.idx.end());
+  for (const auto& V : velocities) load_points_.insert(load_points_.end(), V.idx.begin(), V.idx.end());
+  std::sort(load_points_.begin(), load_points_.end());
+  load_points_.erase(std::unique(load_points_.begin(), load_points_.end()), load_points_.end());
+  v_half_.resize(2 * load_points_.size());
+
   state.assign(4 * P.n, 0.0);
+  energy_W_.assign(P.n, 0.0);
+  B.row_broke.assign(P.n, 1);  // damage_ is counted from scratch at its first use
 }
 
 double System::stable_dt() const {
@@ -195,7 +215,9 @@ double System::stable_dt() const {
 }
 
 void System::acceleration(double t, const double* u, double* a) {
+  const ScopeTimer timer{model_seconds};
   ++rhs_evaluations;
+  evaluation_without_energy();
   rhs_model->acceleration(u, a);
   add_loads(t, a);
 }
@@ -229,48 +251,125 @@ void System::add_loads(double t, double* a) const {
 }
 
 void System::break_and_accelerate(double t, const double* u, double* a) {
+  const ScopeTimer timer{model_seconds};
   if (!cfg_.model.fracture) {
     acceleration(t, u, a);
-    return;
+  } else {
+    ++rhs_evaluations;
+    evaluation_without_energy();
+    bool tip = false;
+    const size_t nb = rhs_model->break_and_accelerate(u, a, near_tip, &tip);
+    record_breaks(t, nb, tip);
+    add_loads(t, a);
   }
+  if (t == energy_wanted_t_ && u == this->u()) {  // the accepted state at a sample: its energy now
+    rhs_model->strain_energy_density(u, energy_W_.data());
+    energy_valid_ = true;
+  }
+}
+
+void System::verlet_step(double t1, double kick0, double drift, double kick1, double* a) {
+  const ScopeTimer timer{model_seconds};
   ++rhs_evaluations;
-  bool tip = false;
-  const size_t nb = rhs_model->break_and_accelerate(u, a, near_tip, &tip);
-  record_breaks(t, nb, tip);
-  add_loads(t, a);
+  evaluation_without_energy();
+  const bool want_W = t1 == energy_wanted_t_;
+  double* uu = u();
+  double* vv = v();
+  RightHandSide::VerletStep st{uu, vv, a, kick0, drift, kick1, cfg_.model.fracture, &near_tip,
+                               want_W ? energy_W_.data() : nullptr};
+  // The half-kicked velocity of the loaded points, by the same operation as the model's: their
+  // closing kick is redone below with the loads' part of a(n+1).
+  for (size_t q = 0; q < load_points_.size(); ++q) {
+    const uint32_t i = load_points_[q];
+    v_half_[2 * q] = vv[2 * i] + kick0 * a[2 * i];
+    v_half_[2 * q + 1] = vv[2 * i + 1] + kick0 * a[2 * i + 1];
+  }
+  uint32_t bad = 0;
+  if (rhs_model->verlet_step(st)) {
+    record_breaks(t1, st.broken, st.tip_break);
+    add_loads(t1, a);
+    for (size_t q = 0; q < load_points_.size(); ++q) {
+      const uint32_t i = load_points_[q];
+      vv[2 * i] = v_half_[2 * q] + kick1 * a[2 * i];
+      vv[2 * i + 1] = v_half_[2 * q + 1] + kick1 * a[2 * i + 1];
+      bad |= nonfinite_bit(vv[2 * i]) | nonfinite_bit(vv[2 * i + 1]);
+    }
+    if (st.nonfinite) bad = 1;
+  } else {  // the same operations in turn
+    const long m = static_cast<long>(2 * points.n);
+#pragma omp parallel for schedule(static) reduction(| : bad)
+    for (long k = 0; k < m; ++k) {
+      vv[k] += kick0 * a[k];
+      uu[k] += drift * vv[k];
+      bad |= nonfinite_bit(uu[k]);
+    }
+    if (cfg_.model.fracture) {
+      bool tip = false;
+      const size_t nb = rhs_model->break_and_accelerate(uu, a, near_tip, &tip);
+      record_breaks(t1, nb, tip);
+    } else {
+      rhs_model->acceleration(uu, a);
+    }
+    add_loads(t1, a);
+#pragma omp parallel for schedule(static) reduction(| : bad)
+    for (long k = 0; k < m; ++k) {
+      vv[k] += kick1 * a[k];
+      bad |= nonfinite_bit(vv[k]);
+    }
+    if (want_W) rhs_model->strain_energy_density(uu, energy_W_.data());
+  }
+  energy_valid_ = want_W;
+  state_check_ = bad ? StateCheck::nonfinite : StateCheck::finite;
 }
 
 void System::record_breaks(double t, size_t nb, bool tip) {
   if (nb > 0) {
     broken_directed += nb;
-    damage_dirty = true;
     if (tip && !initiation_time) initiation_time = t;
   }
 }
 
 size_t System::break_bonds(double t, const double* u) {
+  const ScopeTimer timer{model_seconds};
   if (!cfg_.model.fracture) return 0;
+  evaluation_without_energy();
   bool tip = false;
   const size_t nb = rhs_model->break_bonds(u, near_tip, &tip);
   record_breaks(t, nb, tip);
   return nb;
 }
 
-void System::damage(std::vector<double>& D) const {
-  D.resize(points.n);
+const std::vector<double>& System::damage() {
   const BondFamily& B = bonds;
-#pragma omp parallel for schedule(static)
+  std::vector<uint8_t>& flag = bonds.row_broke;
+  damage_.resize(points.n);
+  size_t changed = 0;
   for (size_t i = 0; i < points.n; ++i) {
+    if (!flag[i]) continue;
+    flag[i] = 0;
+    ++changed;
     double all = 0, intact = 0;
     for (uint32_t k = B.offset[i]; k < B.offset[i + 1]; ++k) {
       all += B.wv[k];
       if (!B.broken[k]) intact += B.wv[k];
     }
-    D[i] = all > 0 ? 1.0 - intact / all : 0.0;
+    damage_[i] = all > 0 ? 1.0 - intact / all : 0.0;
   }
+  // A right-hand side that breaks bonds without marking their rows would leave damage stale.
+  if (broken_directed != damage_broken_ && changed == 0)
+    throw std::logic_error(fmt::format("the right-hand side '{}' broke bonds without setting BondFamily::row_broke "
+                                       "(pdlab/plugins.hpp, break_bonds)", cfg_.model.rhs));
+  damage_broken_ = broken_directed;
+  return damage_;
 }
 
+void System::invalidate_damage() { std::fill(bonds.row_broke.begin(), bonds.row_broke.end(), 1); }
+
 void System::strain_energy_density(std::vector<double>& W) const {
+  if (energy_valid_) {
+    W = energy_W_;
+    return;
+  }
   W.resize(points.n);
   rhs_model->strain_energy_density(u(), W.data());
 }
@@ -284,10 +383,9 @@ double System::kinetic_energy() const {
 }
 
 double System::strain_energy() const {
-  std::vector<double> W;
-  strain_energy_density(W);
+  if (!energy_valid_) rhs_model->strain_energy_density(u(), energy_W_.data());
   double e = 0;
-  for (size_t i = 0; i < points.n; ++i) e += W[i] * points.vol[i];
+  for (size_t i = 0; i < points.n; ++i) e += energy_W_[i] * points.vol[i];
   return e;
 }
 

@@ -24,9 +24,6 @@ public:
 
   void advance_to(double t_stop) override {
     System& S = *sys_;
-    const long m = static_cast<long>(2 * S.n());
-    double* u = S.u();
-    double* v = S.v();
     double* a = a_.data();
     while (t_ < t_stop) {
       // Times are base + n dt (no accumulated rounding). A step that would pass t_stop by more
@@ -39,14 +36,9 @@ public:
       }
       const double h = t1 - t_;
       const double half = 0.5 * h;
-#pragma omp parallel for schedule(static)
-      for (long k = 0; k < m; ++k) {
-        v[k] += half * a[k];
-        u[k] += h * v[k];
-      }
-      S.break_and_accelerate(t1, u, a);  // break at u(n+1), then a(n+1): one pass over the bonds
-#pragma omp parallel for schedule(static)
-      for (long k = 0; k < m; ++k) v[k] += half * a[k];
+      // Kick, drift, break at u(n+1), a(n+1), kick: one pass over the bonds, with the point
+      // updates folded into the model's passes over the points where it can.
+      S.verlet_step(t1, half, h, half, a);
       t_ = t1;
       if (on_grid) {
         ++n_;
@@ -55,7 +47,7 @@ public:
         n_ = 0;
       }
       ++steps_;
-      if (S.after_step) S.after_step(steps_, t_, u, v);
+      if (S.after_step) S.after_step(steps_, t_, S.u(), S.v());
     }
   }
 

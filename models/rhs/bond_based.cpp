@@ -26,6 +26,7 @@
 
 #include "bond_kernels.hpp"
 #include "pdlab/error.hpp"
+#include "pdlab/finite.hpp"
 #include "pdlab/material.hpp"
 #include "pdlab/micromodulus.hpp"
 #include "pdlab/plugins.hpp"
@@ -73,7 +74,7 @@ public:
 
   void acceleration(const double* u, double* a) const override {
     if (mixed_) {
-      run_mixed(kern_.force, u, a, nullptr, nullptr);
+      run_mixed(kern_.force, u, {a, nullptr, nullptr, 0.0}, nullptr, nullptr);
       return;
     }
     const BondFamily& B = *B_;
@@ -103,7 +104,7 @@ public:
   }
 
   size_t break_bonds(const double* u, const std::vector<uint8_t>& near_tip, bool* tip_break) override {
-    if (mixed_) return run_mixed(kern_.brk, u, nullptr, near_tip.data(), tip_break);
+    if (mixed_) return run_mixed(kern_.brk, u, {}, near_tip.data(), tip_break);
     BondFamily& B = *B_;
     const double* X = P_->x.data();
     const double* Y = P_->y.data();
@@ -120,6 +121,7 @@ public:
         if (ex * ex + ey * ey > B.rc2[k]) {
           B.broken[k] = 1;
           B.kf[k] = 0.0;
+          B.row_broke[i] = 1;
           ++count;
           tip |= near_tip[i];
         }
@@ -133,7 +135,7 @@ public:
   // and carries no force in this evaluation, exactly as break_bonds then acceleration.
   size_t break_and_accelerate(const double* u, double* a, const std::vector<uint8_t>& near_tip,
                               bool* tip_break) override {
-    if (mixed_) return run_mixed(kern_.fused, u, a, near_tip.data(), tip_break);
+    if (mixed_) return run_mixed(kern_.fused, u, {a, nullptr, nullptr, 0.0}, near_tip.data(), tip_break);
     BondFamily& B = *B_;
     const double* X = P_->x.data();
     const double* Y = P_->y.data();
@@ -143,6 +145,7 @@ public:
     const double* len = B.len.data();
     const double* rc2 = B.rc2.data();
     uint8_t* broken = B.broken.data();
+    uint8_t* row_broke = B.row_broke.data();
     const long n = static_cast<long>(P_->n);
     size_t count = 0;
     int tip = 0;
@@ -158,6 +161,7 @@ public:
         if (r2 > rc2[k] && !broken[k]) [[unlikely]] {
           broken[k] = 1;
           kf[k] = 0.0;
+          row_broke[i] = 1;
           ++count;
           tip |= near_tip[i];
         }
@@ -172,9 +176,20 @@ public:
     return count;
   }
 
+  // Mixed: the drift in the pass that makes the float copy of u, the closing kick where each
+  // row's acceleration is written, the energy (at samples) in the same pass as the force.
+  bool verlet_step(VerletStep& st) override {
+    if (!mixed_) return false;
+    const bondk::UnitsFn fn = st.fracture ? (st.W ? kern_.fused_energy : kern_.fused)
+                                          : (st.W ? kern_.force_energy : kern_.force);
+    const Drift dr{st.u, st.v, st.a, st.kick0, st.drift};
+    st.broken = run_mixed(fn, st.u, {st.a, st.W, st.v, st.kick1}, st.near_tip->data(), &st.tip_break, &dr, &st.nonfinite);
+    return true;
+  }
+
   void strain_energy_density(const double* u, double* W) const override {
-    if (mixed_) {  // the run's observers sample it at every history row: the vectorised loop
-      run_mixed(kern_.energy, u, W, nullptr, nullptr);
+    if (mixed_) {  // the vectorised loop, with the force's arithmetic (bond_kernels.hpp)
+      run_mixed(kern_.energy, u, {nullptr, W, nullptr, 0.0}, nullptr, nullptr);
       return;
     }
     const BondFamily& B = *B_;
@@ -204,34 +219,64 @@ public:
   }
 
 private:
+  // Velocity Verlet's opening kick and drift, folded into run_mixed's pass over the points.
+  struct Drift {
+    double* u;
+    double* v;
+    const double* a;
+    double kick, h;
+  };
+
   // One mixed-precision pass over all rows: the float copy of u - u_c, with u_c the displacement
   // of the point nearest the centroid (any common shift leaves eta unchanged; this one keeps the
   // float copy's rounding at the scale of the deformation, not of a rigid drift), then each
-  // thread's contiguous range of work units, of about equal cost.
-  size_t run_mixed(bondk::UnitsFn fn, const double* u, double* a, const uint8_t* near_tip, bool* tip_break) const {
+  // thread's contiguous range of work units, of about equal cost. With `dr`, the copy is made of
+  // u after v += kick a, u += h v, done in the same loop (u_c by the same operations), and
+  // *nonfinite tells whether a new u, or a velocity the units kicked, is NaN or Inf.
+  size_t run_mixed(bondk::UnitsFn fn, const double* u, const bondk::Out& o, const uint8_t* near_tip, bool* tip_break,
+                   const Drift* dr = nullptr, bool* nonfinite = nullptr) const {
     prepare();
     R_.near_tip = near_tip;
     const long n = static_cast<long>(P_->n);
     float* ux = ux_.data();
     float* uy = uy_.data();
-    const double cx = n > 0 ? u[2 * centre_] : 0.0, cy = n > 0 ? u[2 * centre_ + 1] : 0.0;
+    double cx = 0, cy = 0;
+    if (n > 0 && dr) {
+      const size_t c = centre_;
+      cx = dr->u[2 * c] + dr->h * (dr->v[2 * c] + dr->kick * dr->a[2 * c]);
+      cy = dr->u[2 * c + 1] + dr->h * (dr->v[2 * c + 1] + dr->kick * dr->a[2 * c + 1]);
+    } else if (n > 0) {
+      cx = u[2 * centre_], cy = u[2 * centre_ + 1];
+    }
     size_t count = 0;
     int tip = 0;
-#pragma omp parallel reduction(+ : count) reduction(| : tip)
+    uint32_t bad = 0;
+#pragma omp parallel reduction(+ : count) reduction(| : tip, bad)
     {
+      if (dr) {
+        const long nt = omp_get_num_threads(), t = omp_get_thread_num();
+        bad |= kern_.drift(dr->u, dr->v, dr->a, dr->kick, dr->h, cx, cy, ux, uy, n * t / nt, n * (t + 1) / nt);
+#pragma omp barrier
+      } else {
 #pragma omp for schedule(static)
-      for (long i = 0; i < n; ++i) {
-        ux[i] = static_cast<float>(u[2 * i] - cx);
-        uy[i] = static_cast<float>(u[2 * i + 1] - cy);
+        for (long i = 0; i < n; ++i) {
+          ux[i] = static_cast<float>(u[2 * i] - cx);
+          uy[i] = static_cast<float>(u[2 * i + 1] - cy);
+        }
       }
       const uint64_t nt = static_cast<uint64_t>(omp_get_num_threads()), t = static_cast<uint64_t>(omp_get_thread_num());
       const uint64_t total = cost_.back();
       const auto first = [&](uint64_t c) {  // the first unit that starts at or after cost c
         return static_cast<uint32_t>(std::lower_bound(cost_.begin(), cost_.end(), c) - cost_.begin());
       };
-      count += fn(R_, first(total * t / nt), first(total * (t + 1) / nt), a, &tip);
+      bondk::Tally tl;
+      fn(R_, first(total * t / nt), first(total * (t + 1) / nt), o, tl);
+      count += tl.broken;
+      tip |= tl.tip;
+      bad |= tl.bad;
     }
     if (tip_break) *tip_break = tip != 0;
+    if (nonfinite) *nonfinite = bad != 0;
     return count;
   }
 
@@ -331,6 +376,7 @@ private:
     R_.inv_rho = inv_rho_.data();
     R_.broken = B_->broken.data();
     R_.kf_double = B_->kf.data();
+    R_.row_broke = B_->row_broke.data();
     prepared_ = true;
   }
 

@@ -5,6 +5,8 @@
 // written, so every instruction set rounds the same way.
 #include "bond_kernels.hpp"
 
+#include "pdlab/finite.hpp"
+
 // GCC 12's intrinsic headers seed results with _mm*_undefined_*(), which -Wmaybe-uninitialized
 // reports at the header's lines once inlined here: a known false positive.
 #pragma GCC diagnostic push
@@ -21,13 +23,29 @@ namespace pdlab::bondk {
 namespace {
 
 // Bond k (CSR) of row i, stored at p (unit order), broke in this pass.
-inline void record_break(const Rows& R, uint32_t i, uint32_t k, uint32_t p, size_t& count, int* tip) {
+inline void record_break(const Rows& R, uint32_t i, uint32_t k, uint32_t p, Tally& t) {
   R.kf[p] = 0.0f;
   R.thr[p] = std::numeric_limits<float>::infinity();
   R.broken[k] = 1;
   R.kf_double[k] = 0.0;
-  ++count;
-  *tip |= R.near_tip[i];
+  R.row_broke[i] = 1;
+  ++t.broken;
+  t.tip |= R.near_tip[i];
+}
+
+// A row's sums written out (every instruction set): a = s / rho and the kick, or W.
+template <bool Acc, bool Energy>
+inline void store_row(const Rows& R, const Out& o, Tally& t, uint32_t i, double sx, double sy, double sw) {
+  if (Acc) {
+    const double ax = sx * R.inv_rho[i], ay = sy * R.inv_rho[i];
+    o.a[2 * i] = ax, o.a[2 * i + 1] = ay;
+    if (o.v) {
+      const double vx = o.v[2 * i] + o.kick * ax, vy = o.v[2 * i + 1] + o.kick * ay;
+      o.v[2 * i] = vx, o.v[2 * i + 1] = vy;
+      t.bad |= nonfinite_bit(vx) | nonfinite_bit(vy);
+    }
+  }
+  if (Energy) o.W[i] = sw;
 }
 
 // The fixed reduction of a single row's kLanes lane sums: s[l] += s[l + h] for h = 8, 4, 2, 1.
@@ -46,57 +64,53 @@ inline double reduce16(double* s) {
 inline constexpr float kDenomFloor = 0x1p-40f;
 
 // ------------------------------------------------------------------ scalar (any x86-64)
-// One bond: d, and with Force its force f e into (sx, sy); returns whether it broke.
-template <bool Force, bool Break, bool Energy = false>
+// One bond: d, the break test, and its force f e into (sx, sy) and energy into sw.
+template <bool Break, bool Acc, bool Energy>
 inline void bond_scalar(const Rows& R, uint32_t i, uint32_t j, uint32_t p, uint32_t k, uint32_t pk, float uix,
-                        float uiy, double& sx, double& sy, size_t& count, int* tip) {
+                        float uiy, double& sx, double& sy, double& sw, Tally& t) {
   const float xx = R.xx[p], xy = R.xy[p];
   const float etx = R.ux[j] - uix, ety = R.uy[j] - uiy;
   const float ex = xx + etx, ey = xy + ety;
   const float d = std::fma(etx, ex + xx, ety * (ey + xy));
-  float kf = Force ? R.kf[pk] : 0.0f;
+  float kf = Acc || Energy ? R.kf[pk] : 0.0f;
   if (Break && d > R.thr[pk]) [[unlikely]] {
-    record_break(R, i, k, pk, count, tip);
+    record_break(R, i, k, pk, t);
     kf = 0.0f;
   }
-  if (Force && Energy) {  // w = c s^2 |xi| beta V_j / 4 = kf |xi|^2 s^2 / 4, s = d / (|xi| r + |xi|^2)
-    const float r = std::sqrt(std::max(R.len2[p] + d, 0.0f));
-    const float q = d / std::fma(R.len[p], r, R.len2[p]);
-    sx += static_cast<double>(0.25f * kf * R.len2[p] * q * q);
-  } else if (Force) {
+  if (Acc || Energy) {
     const float r2 = std::max(R.len2[p] + d, 0.0f), r = std::sqrt(r2);
-    const float f = kf * (d / std::max(std::fma(R.len[p], r, r2), R.len2[p] * kDenomFloor));
-    sx += static_cast<double>(f * ex);
-    sy += static_cast<double>(f * ey);
+    const float q = d / std::max(std::fma(R.len[p], r, r2), R.len2[p] * kDenomFloor);
+    const float f = kf * q;
+    if (Acc) {
+      sx += static_cast<double>(f * ex);
+      sy += static_cast<double>(f * ey);
+    }
+    if (Energy) sw += static_cast<double>(0.25f * f * q * r2);
   }
 }
 
-template <bool Force, bool Break, bool Energy = false>
-size_t units_scalar(const Rows& R, uint32_t u0, uint32_t u1, double* a, int* tip) {
-  size_t count = 0;
+template <bool Break, bool Acc, bool Energy>
+void units_scalar(const Rows& R, uint32_t u0, uint32_t u1, const Out& o, Tally& t) {
   for (uint32_t q = u0; q < u1; ++q) {
     const Unit U = R.units[q];
     if (U.nrows > 0) {  // a group: each row in bond order
       for (uint32_t l = 0; l < U.nrows; ++l) {
         const uint32_t i = U.row0 + l, k0 = R.off[i];
-        double sx = 0, sy = 0;
-        for (uint32_t t = 0; t < U.nb; ++t)
-          bond_scalar<Force, Break, Energy>(R, i, i + R.dj[U.tpl + t], U.tpl + t, k0 + t, U.pbase + kLanes * t + l, R.ux[i],
-                                    R.uy[i], sx, sy, count, tip);
-        if (Energy) a[i] = sx;
-        else if (Force) a[2 * i] = sx * R.inv_rho[i], a[2 * i + 1] = sy * R.inv_rho[i];
+        double sx = 0, sy = 0, sw = 0;
+        for (uint32_t b = 0; b < U.nb; ++b)
+          bond_scalar<Break, Acc, Energy>(R, i, i + R.dj[U.tpl + b], U.tpl + b, k0 + b, U.pbase + kLanes * b + l, R.ux[i],
+                                          R.uy[i], sx, sy, sw, t);
+        store_row<Acc, Energy>(R, o, t, i, sx, sy, sw);
       }
     } else {  // a single row: lanes
       const uint32_t i = U.row0, k0 = R.off[i];
-      double sx[kLanes] = {}, sy[kLanes] = {};
+      double sx[kLanes] = {}, sy[kLanes] = {}, sw[kLanes] = {};
       for (uint32_t b = 0; b < U.nb; ++b)
-        bond_scalar<Force, Break, Energy>(R, i, i + R.dj[U.tpl + b], U.tpl + b, k0 + b, U.pbase + b, R.ux[i], R.uy[i],
-                                  sx[b % kLanes], sy[b % kLanes], count, tip);
-      if (Energy) a[i] = reduce16(sx);
-      else if (Force) a[2 * i] = reduce16(sx) * R.inv_rho[i], a[2 * i + 1] = reduce16(sy) * R.inv_rho[i];
+        bond_scalar<Break, Acc, Energy>(R, i, i + R.dj[U.tpl + b], U.tpl + b, k0 + b, U.pbase + b, R.ux[i], R.uy[i],
+                                        sx[b % kLanes], sy[b % kLanes], sw[b % kLanes], t);
+      store_row<Acc, Energy>(R, o, t, i, Acc ? reduce16(sx) : 0.0, Acc ? reduce16(sy) : 0.0, Energy ? reduce16(sw) : 0.0);
     }
   }
-  return count;
 }
 
 // ------------------------------------------------------------------ AVX2 + FMA (8 lanes)
@@ -107,15 +121,15 @@ PDLAB_AVX2 inline __m256 stretch_avx2(__m256 etx, __m256 ety, __m256 xx, __m256 
   ex = _mm256_add_ps(xx, etx), ey = _mm256_add_ps(xy, ety);
   return _mm256_fmadd_ps(etx, _mm256_add_ps(ex, xx), _mm256_mul_ps(ety, _mm256_add_ps(ey, xy)));
 }
-PDLAB_AVX2 inline __m256 force_avx2(__m256 kf, __m256 d, __m256 len, __m256 len2) {
-  const __m256 r2 = _mm256_max_ps(_mm256_add_ps(len2, d), _mm256_setzero_ps()), r = _mm256_sqrt_ps(r2);
+// q = d / (|xi| r + r^2) (clamped, see kDenomFloor) and r^2: the force is kf q e.
+PDLAB_AVX2 inline __m256 ratio_avx2(__m256 d, __m256 len, __m256 len2, __m256& r2) {
+  r2 = _mm256_max_ps(_mm256_add_ps(len2, d), _mm256_setzero_ps());
+  const __m256 r = _mm256_sqrt_ps(r2);
   const __m256 den = _mm256_max_ps(_mm256_fmadd_ps(len, r, r2), _mm256_mul_ps(len2, _mm256_set1_ps(kDenomFloor)));
-  return _mm256_mul_ps(kf, _mm256_div_ps(d, den));
+  return _mm256_div_ps(d, den);
 }
-PDLAB_AVX2 inline __m256 energy_avx2(__m256 kf, __m256 d, __m256 len, __m256 len2) {
-  const __m256 r = _mm256_sqrt_ps(_mm256_max_ps(_mm256_add_ps(len2, d), _mm256_setzero_ps()));
-  const __m256 q = _mm256_div_ps(d, _mm256_fmadd_ps(len, r, len2));
-  return _mm256_mul_ps(_mm256_mul_ps(_mm256_mul_ps(_mm256_mul_ps(_mm256_set1_ps(0.25f), kf), len2), q), q);
+PDLAB_AVX2 inline __m256 energy_avx2(__m256 f, __m256 q, __m256 r2) {
+  return _mm256_mul_ps(_mm256_mul_ps(_mm256_mul_ps(_mm256_set1_ps(0.25f), f), q), r2);
 }
 // s[0] += lanes 0-3 of v, s[1] += lanes 4-7, in double.
 PDLAB_AVX2 inline void accumulate_avx2(__m256d* s, __m256 v) {
@@ -128,12 +142,14 @@ PDLAB_AVX2 inline __m256 clear_lanes_avx2(__m256 v, int bits) {
   return _mm256_and_ps(v, _mm256_castsi256_ps(_mm256_cmpeq_epi32(hit, _mm256_setzero_si256())));
 }
 
-template <bool Force, bool Break, bool Energy = false>
-PDLAB_AVX2 void group_avx2(const Rows& R, const Unit& U, double* a, int* tip, size_t& count) {
+template <bool Break, bool Acc, bool Energy>
+PDLAB_AVX2 void group_avx2(const Rows& R, const Unit& U, const Out& o, Tally& tl) {
+  constexpr bool Force = Acc || Energy;
   for (uint32_t h = 0; h < 2 && 8 * h < U.nrows; ++h) {  // rows row0 + 8h ... + 7
     const uint32_t i0 = U.row0 + 8 * h;
     const __m256 uix = _mm256_loadu_ps(R.ux + i0), uiy = _mm256_loadu_ps(R.uy + i0);
-    __m256d sx[2] = {_mm256_setzero_pd(), _mm256_setzero_pd()}, sy[2] = {sx[0], sx[0]};
+    const __m256d zero = _mm256_setzero_pd();
+    __m256d sx[2] = {zero, zero}, sy[2] = {zero, zero}, sw[2] = {zero, zero};
     for (uint32_t t = 0; t < U.nb; ++t) {
       const uint32_t p = U.tpl + t, pk = U.pbase + kLanes * t + 8 * h;
       const long j0 = static_cast<long>(i0) + R.dj[p];
@@ -146,25 +162,27 @@ PDLAB_AVX2 void group_avx2(const Rows& R, const Unit& U, double* a, int* tip, si
         const int brk = _mm256_movemask_ps(_mm256_cmp_ps(d, _mm256_load_ps(R.thr + pk), _CMP_GT_OQ));
         if (brk) [[unlikely]] {
           for (uint32_t l = 0; l < 8; ++l)
-            if (brk >> l & 1) record_break(R, i0 + l, R.off[i0 + l] + t, pk + l, count, tip);
+            if (brk >> l & 1) record_break(R, i0 + l, R.off[i0 + l] + t, pk + l, tl);
           kf = clear_lanes_avx2(kf, brk);
         }
       }
-      if (Energy) {
-        accumulate_avx2(sx, energy_avx2(kf, d, _mm256_set1_ps(R.len[p]), _mm256_set1_ps(R.len2[p])));
-      } else if (Force) {
-        const __m256 f = force_avx2(kf, d, _mm256_set1_ps(R.len[p]), _mm256_set1_ps(R.len2[p]));
-        accumulate_avx2(sx, _mm256_mul_ps(f, ex));
-        accumulate_avx2(sy, _mm256_mul_ps(f, ey));
+      if (Force) {
+        __m256 r2;
+        const __m256 q = ratio_avx2(d, _mm256_set1_ps(R.len[p]), _mm256_set1_ps(R.len2[p]), r2);
+        const __m256 f = _mm256_mul_ps(kf, q);
+        if (Acc) {
+          accumulate_avx2(sx, _mm256_mul_ps(f, ex));
+          accumulate_avx2(sy, _mm256_mul_ps(f, ey));
+        }
+        if (Energy) accumulate_avx2(sw, energy_avx2(f, q, r2));
       }
     }
     if (Force) {
-      alignas(32) double tx[8], ty[8];
+      alignas(32) double tx[8], ty[8], tw[8];
       _mm256_store_pd(tx, sx[0]), _mm256_store_pd(tx + 4, sx[1]);
       _mm256_store_pd(ty, sy[0]), _mm256_store_pd(ty + 4, sy[1]);
-      for (uint32_t l = 0; l < 8 && 8 * h + l < U.nrows; ++l)
-        if (Energy) a[i0 + l] = tx[l];
-        else a[2 * (i0 + l)] = tx[l] * R.inv_rho[i0 + l], a[2 * (i0 + l) + 1] = ty[l] * R.inv_rho[i0 + l];
+      _mm256_store_pd(tw, sw[0]), _mm256_store_pd(tw + 4, sw[1]);
+      for (uint32_t l = 0; l < 8 && 8 * h + l < U.nrows; ++l) store_row<Acc, Energy>(R, o, tl, i0 + l, tx[l], ty[l], tw[l]);
     }
   }
 }
@@ -176,13 +194,14 @@ PDLAB_AVX2 inline double hsum_avx2(__m256d a0, __m256d a1, __m256d a2, __m256d a
   return _mm_cvtsd_f64(_mm_add_sd(t2, _mm_unpackhi_pd(t2, t2)));
 }
 
-template <bool Force, bool Break, bool Energy = false>
-PDLAB_AVX2 void single_avx2(const Rows& R, const Unit& U, double* a, int* tip, size_t& count) {
+template <bool Break, bool Acc, bool Energy>
+PDLAB_AVX2 void single_avx2(const Rows& R, const Unit& U, const Out& o, Tally& tl) {
+  constexpr bool Force = Acc || Energy;
   const uint32_t i = U.row0, k0 = R.off[i];
   const __m256 uix = _mm256_set1_ps(R.ux[i]), uiy = _mm256_set1_ps(R.uy[i]);
   const __m256i vi = _mm256_set1_epi32(static_cast<int>(i));
   const __m256i iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-  __m256d s[8];  // x: lanes 0-3, 4-7, 8-11, 12-15; then y
+  __m256d s[12];  // x: lanes 0-3, 4-7, 8-11, 12-15; then y; then w
   for (auto& v : s) v = _mm256_setzero_pd();
   for (uint32_t b = 0; b < U.nb; b += 8) {
     const uint32_t p = U.tpl + b, pk = U.pbase + b, h = b / 8 % 2;
@@ -200,36 +219,34 @@ PDLAB_AVX2 void single_avx2(const Rows& R, const Unit& U, double* a, int* tip, s
       const int brk = _mm256_movemask_ps(_mm256_cmp_ps(d, _mm256_load_ps(R.thr + pk), _CMP_GT_OQ));
       if (brk) [[unlikely]] {
         for (uint32_t l = 0; l < 8; ++l)
-          if (brk >> l & 1) record_break(R, i, k0 + b + l, pk + l, count, tip);
+          if (brk >> l & 1) record_break(R, i, k0 + b + l, pk + l, tl);
         kf = clear_lanes_avx2(kf, brk);
       }
     }
-    if (Energy) {
-      accumulate_avx2(s + 2 * h, energy_avx2(kf, d, _mm256_load_ps(R.len + p), _mm256_load_ps(R.len2 + p)));
-    } else if (Force) {
-      const __m256 f = force_avx2(kf, d, _mm256_load_ps(R.len + p), _mm256_load_ps(R.len2 + p));
-      accumulate_avx2(s + 2 * h, _mm256_mul_ps(f, ex));
-      accumulate_avx2(s + 4 + 2 * h, _mm256_mul_ps(f, ey));
+    if (Force) {
+      __m256 r2;
+      const __m256 q = ratio_avx2(d, _mm256_load_ps(R.len + p), _mm256_load_ps(R.len2 + p), r2);
+      const __m256 f = _mm256_mul_ps(kf, q);
+      if (Acc) {
+        accumulate_avx2(s + 2 * h, _mm256_mul_ps(f, ex));
+        accumulate_avx2(s + 4 + 2 * h, _mm256_mul_ps(f, ey));
+      }
+      if (Energy) accumulate_avx2(s + 8 + 2 * h, energy_avx2(f, q, r2));
     }
   }
-  if (Energy) {
-    a[i] = hsum_avx2(s[0], s[1], s[2], s[3]);
-  } else if (Force) {
-    a[2 * i] = hsum_avx2(s[0], s[1], s[2], s[3]) * R.inv_rho[i];
-    a[2 * i + 1] = hsum_avx2(s[4], s[5], s[6], s[7]) * R.inv_rho[i];
-  }
+  if (Force)
+    store_row<Acc, Energy>(R, o, tl, i, hsum_avx2(s[0], s[1], s[2], s[3]), hsum_avx2(s[4], s[5], s[6], s[7]),
+                           hsum_avx2(s[8], s[9], s[10], s[11]));
 }
 
-template <bool Force, bool Break, bool Energy = false>
-PDLAB_AVX2 size_t units_avx2(const Rows& R, uint32_t u0, uint32_t u1, double* a, int* tip) {
-  size_t count = 0;
+template <bool Break, bool Acc, bool Energy>
+PDLAB_AVX2 void units_avx2(const Rows& R, uint32_t u0, uint32_t u1, const Out& o, Tally& t) {
   for (uint32_t q = u0; q < u1; ++q) {
     if (R.units[q].nrows > 0)
-      group_avx2<Force, Break, Energy>(R, R.units[q], a, tip, count);
+      group_avx2<Break, Acc, Energy>(R, R.units[q], o, t);
     else
-      single_avx2<Force, Break, Energy>(R, R.units[q], a, tip, count);
+      single_avx2<Break, Acc, Energy>(R, R.units[q], o, t);
   }
-  return count;
 }
 
 // ------------------------------------------------------------------ AVX-512F (16 lanes)
@@ -239,15 +256,14 @@ PDLAB_AVX512 inline __m512 stretch_avx512(__m512 etx, __m512 ety, __m512 xx, __m
   ex = _mm512_add_ps(xx, etx), ey = _mm512_add_ps(xy, ety);
   return _mm512_fmadd_ps(etx, _mm512_add_ps(ex, xx), _mm512_mul_ps(ety, _mm512_add_ps(ey, xy)));
 }
-PDLAB_AVX512 inline __m512 force_avx512(__m512 kf, __m512 d, __m512 len, __m512 len2) {
-  const __m512 r2 = _mm512_max_ps(_mm512_add_ps(len2, d), _mm512_setzero_ps()), r = _mm512_sqrt_ps(r2);
+PDLAB_AVX512 inline __m512 ratio_avx512(__m512 d, __m512 len, __m512 len2, __m512& r2) {
+  r2 = _mm512_max_ps(_mm512_add_ps(len2, d), _mm512_setzero_ps());
+  const __m512 r = _mm512_sqrt_ps(r2);
   const __m512 den = _mm512_max_ps(_mm512_fmadd_ps(len, r, r2), _mm512_mul_ps(len2, _mm512_set1_ps(kDenomFloor)));
-  return _mm512_mul_ps(kf, _mm512_div_ps(d, den));
+  return _mm512_div_ps(d, den);
 }
-PDLAB_AVX512 inline __m512 energy_avx512(__m512 kf, __m512 d, __m512 len, __m512 len2) {
-  const __m512 r = _mm512_sqrt_ps(_mm512_max_ps(_mm512_add_ps(len2, d), _mm512_setzero_ps()));
-  const __m512 q = _mm512_div_ps(d, _mm512_fmadd_ps(len, r, len2));
-  return _mm512_mul_ps(_mm512_mul_ps(_mm512_mul_ps(_mm512_mul_ps(_mm512_set1_ps(0.25f), kf), len2), q), q);
+PDLAB_AVX512 inline __m512 energy_avx512(__m512 f, __m512 q, __m512 r2) {
+  return _mm512_mul_ps(_mm512_mul_ps(_mm512_mul_ps(_mm512_set1_ps(0.25f), f), q), r2);
 }
 // s[0] += lanes 0-7 of v, s[1] += lanes 8-15, in double.
 PDLAB_AVX512 inline void accumulate_avx512(__m512d* s, __m512 v) {
@@ -255,11 +271,13 @@ PDLAB_AVX512 inline void accumulate_avx512(__m512d* s, __m512 v) {
   s[1] = _mm512_add_pd(s[1], _mm512_cvtps_pd(_mm256_castpd_ps(_mm512_extractf64x4_pd(_mm512_castps_pd(v), 1))));
 }
 
-template <bool Force, bool Break, bool Energy = false>
-PDLAB_AVX512 void group_avx512(const Rows& R, const Unit& U, double* a, int* tip, size_t& count) {
+template <bool Break, bool Acc, bool Energy>
+PDLAB_AVX512 void group_avx512(const Rows& R, const Unit& U, const Out& o, Tally& tl) {
+  constexpr bool Force = Acc || Energy;
   const uint32_t i0 = U.row0;
   const __m512 uix = _mm512_loadu_ps(R.ux + i0), uiy = _mm512_loadu_ps(R.uy + i0);
-  __m512d sx[2] = {_mm512_setzero_pd(), _mm512_setzero_pd()}, sy[2] = {sx[0], sx[0]};
+  const __m512d zero = _mm512_setzero_pd();
+  __m512d sx[2] = {zero, zero}, sy[2] = {zero, zero}, sw[2] = {zero, zero};
   for (uint32_t t = 0; t < U.nb; ++t) {
     const uint32_t p = U.tpl + t, pk = U.pbase + kLanes * t;
     const long j0 = static_cast<long>(i0) + R.dj[p];
@@ -272,25 +290,27 @@ PDLAB_AVX512 void group_avx512(const Rows& R, const Unit& U, double* a, int* tip
       const __mmask16 brk = _mm512_cmp_ps_mask(d, _mm512_load_ps(R.thr + pk), _CMP_GT_OQ);
       if (brk) [[unlikely]] {
         for (uint32_t l = 0; l < kLanes; ++l)
-          if (brk >> l & 1) record_break(R, i0 + l, R.off[i0 + l] + t, pk + l, count, tip);
+          if (brk >> l & 1) record_break(R, i0 + l, R.off[i0 + l] + t, pk + l, tl);
         kf = _mm512_maskz_mov_ps(static_cast<__mmask16>(~brk), kf);
       }
     }
-    if (Energy) {
-      accumulate_avx512(sx, energy_avx512(kf, d, _mm512_set1_ps(R.len[p]), _mm512_set1_ps(R.len2[p])));
-    } else if (Force) {
-      const __m512 f = force_avx512(kf, d, _mm512_set1_ps(R.len[p]), _mm512_set1_ps(R.len2[p]));
-      accumulate_avx512(sx, _mm512_mul_ps(f, ex));
-      accumulate_avx512(sy, _mm512_mul_ps(f, ey));
+    if (Force) {
+      __m512 r2;
+      const __m512 q = ratio_avx512(d, _mm512_set1_ps(R.len[p]), _mm512_set1_ps(R.len2[p]), r2);
+      const __m512 f = _mm512_mul_ps(kf, q);
+      if (Acc) {
+        accumulate_avx512(sx, _mm512_mul_ps(f, ex));
+        accumulate_avx512(sy, _mm512_mul_ps(f, ey));
+      }
+      if (Energy) accumulate_avx512(sw, energy_avx512(f, q, r2));
     }
   }
   if (Force) {
-    alignas(64) double tx[16], ty[16];
+    alignas(64) double tx[16], ty[16], tw[16];
     _mm512_store_pd(tx, sx[0]), _mm512_store_pd(tx + 8, sx[1]);
     _mm512_store_pd(ty, sy[0]), _mm512_store_pd(ty + 8, sy[1]);
-    for (uint32_t l = 0; l < U.nrows; ++l)
-      if (Energy) a[i0 + l] = tx[l];
-      else a[2 * (i0 + l)] = tx[l] * R.inv_rho[i0 + l], a[2 * (i0 + l) + 1] = ty[l] * R.inv_rho[i0 + l];
+    _mm512_store_pd(tw, sw[0]), _mm512_store_pd(tw + 8, sw[1]);
+    for (uint32_t l = 0; l < U.nrows; ++l) store_row<Acc, Energy>(R, o, tl, i0 + l, tx[l], ty[l], tw[l]);
   }
 }
 
@@ -302,12 +322,14 @@ PDLAB_AVX512 inline double hsum_avx512(__m512d lo, __m512d hi) {
   return _mm_cvtsd_f64(_mm_add_sd(t2, _mm_unpackhi_pd(t2, t2)));
 }
 
-template <bool Force, bool Break, bool Energy = false>
-PDLAB_AVX512 void single_avx512(const Rows& R, const Unit& U, double* a, int* tip, size_t& count) {
+template <bool Break, bool Acc, bool Energy>
+PDLAB_AVX512 void single_avx512(const Rows& R, const Unit& U, const Out& o, Tally& tl) {
+  constexpr bool Force = Acc || Energy;
   const uint32_t i = U.row0, k0 = R.off[i];
   const __m512 uix = _mm512_set1_ps(R.ux[i]), uiy = _mm512_set1_ps(R.uy[i]);
   const __m512i vi = _mm512_set1_epi32(static_cast<int>(i));
-  __m512d sx[2] = {_mm512_setzero_pd(), _mm512_setzero_pd()}, sy[2] = {sx[0], sx[0]};
+  const __m512d zero = _mm512_setzero_pd();
+  __m512d sx[2] = {zero, zero}, sy[2] = {zero, zero}, sw[2] = {zero, zero};
   for (uint32_t b = 0; b < U.nb; b += kLanes) {
     const uint32_t p = U.tpl + b, pk = U.pbase + b, rest = U.nb - b;
     const __mmask16 live = rest >= kLanes ? __mmask16(0xFFFF) : __mmask16((1u << rest) - 1);
@@ -322,37 +344,59 @@ PDLAB_AVX512 void single_avx512(const Rows& R, const Unit& U, double* a, int* ti
       const __mmask16 brk = _mm512_cmp_ps_mask(d, _mm512_load_ps(R.thr + pk), _CMP_GT_OQ);
       if (brk) [[unlikely]] {
         for (uint32_t l = 0; l < kLanes; ++l)
-          if (brk >> l & 1) record_break(R, i, k0 + b + l, pk + l, count, tip);
+          if (brk >> l & 1) record_break(R, i, k0 + b + l, pk + l, tl);
         kf = _mm512_maskz_mov_ps(static_cast<__mmask16>(~brk), kf);
       }
     }
-    if (Energy) {
-      accumulate_avx512(sx, energy_avx512(kf, d, _mm512_load_ps(R.len + p), _mm512_load_ps(R.len2 + p)));
-    } else if (Force) {
-      const __m512 f = force_avx512(kf, d, _mm512_load_ps(R.len + p), _mm512_load_ps(R.len2 + p));
-      accumulate_avx512(sx, _mm512_mul_ps(f, ex));
-      accumulate_avx512(sy, _mm512_mul_ps(f, ey));
+    if (Force) {
+      __m512 r2;
+      const __m512 q = ratio_avx512(d, _mm512_load_ps(R.len + p), _mm512_load_ps(R.len2 + p), r2);
+      const __m512 f = _mm512_mul_ps(kf, q);
+      if (Acc) {
+        accumulate_avx512(sx, _mm512_mul_ps(f, ex));
+        accumulate_avx512(sy, _mm512_mul_ps(f, ey));
+      }
+      if (Energy) accumulate_avx512(sw, energy_avx512(f, q, r2));
     }
   }
-  if (Energy) {
-    a[i] = hsum_avx512(sx[0], sx[1]);
-  } else if (Force) {
-    a[2 * i] = hsum_avx512(sx[0], sx[1]) * R.inv_rho[i];
-    a[2 * i + 1] = hsum_avx512(sy[0], sy[1]) * R.inv_rho[i];
+  if (Force)
+    store_row<Acc, Energy>(R, o, tl, i, hsum_avx512(sx[0], sx[1]), hsum_avx512(sy[0], sy[1]), hsum_avx512(sw[0], sw[1]));
+}
+
+template <bool Break, bool Acc, bool Energy>
+PDLAB_AVX512 void units_avx512(const Rows& R, uint32_t u0, uint32_t u1, const Out& o, Tally& t) {
+  for (uint32_t q = u0; q < u1; ++q) {
+    if (R.units[q].nrows > 0)
+      group_avx512<Break, Acc, Energy>(R, R.units[q], o, t);
+    else
+      single_avx512<Break, Acc, Energy>(R, R.units[q], o, t);
   }
 }
 
-template <bool Force, bool Break, bool Energy = false>
-PDLAB_AVX512 size_t units_avx512(const Rows& R, uint32_t u0, uint32_t u1, double* a, int* tip) {
-  size_t count = 0;
-  for (uint32_t q = u0; q < u1; ++q) {
-    if (R.units[q].nrows > 0)
-      group_avx512<Force, Break, Energy>(R, R.units[q], a, tip, count);
-    else
-      single_avx512<Force, Break, Energy>(R, R.units[q], a, tip, count);
-  }
-  return count;
-}
+// ------------------------------------------------------------------ the drift, per instruction set
+// One loop, compiled for each target and vectorised by the compiler (-ffp-contract=off: the same
+// roundings everywhere). It streams u, v, a from beyond L2 (the bond streams evict them), so the
+// wide forms matter: SSE2 spends ~30 instructions per point on it.
+#define PDLAB_DRIFT_BODY                                                                         \
+  uint32_t bad = 0;                                                                              \
+  for (long i = i0; i < i1; ++i) {                                                               \
+    const double vx = v[2 * i] + kick * a[2 * i], vy = v[2 * i + 1] + kick * a[2 * i + 1];       \
+    const double nx = u[2 * i] + h * vx, ny = u[2 * i + 1] + h * vy;                             \
+    v[2 * i] = vx, v[2 * i + 1] = vy;                                                            \
+    u[2 * i] = nx, u[2 * i + 1] = ny;                                                            \
+    bad |= nonfinite_bit(nx) | nonfinite_bit(ny);                                                \
+    ux[i] = static_cast<float>(nx - cx);                                                         \
+    uy[i] = static_cast<float>(ny - cy);                                                         \
+  }                                                                                              \
+  return bad;
+#define PDLAB_DRIFT_ARGS                                                                          \
+  double* __restrict u, double* __restrict v, const double* __restrict a, double kick, double h, \
+      double cx, double cy, float* __restrict ux, float* __restrict uy, long i0, long i1
+uint32_t drift_scalar(PDLAB_DRIFT_ARGS) { PDLAB_DRIFT_BODY }
+PDLAB_AVX2 uint32_t drift_avx2(PDLAB_DRIFT_ARGS) { PDLAB_DRIFT_BODY }
+PDLAB_AVX512 uint32_t drift_avx512(PDLAB_DRIFT_ARGS) { PDLAB_DRIFT_BODY }
+#undef PDLAB_DRIFT_BODY
+#undef PDLAB_DRIFT_ARGS
 
 }  // namespace
 
@@ -382,14 +426,20 @@ const char* isa_name(Isa isa) {
   return "?";
 }
 
+// Break, Acc, Energy for each loop: force <0,1,0>, brk <1,0,0>, fused <1,1,0>, energy <0,0,1>,
+// force_energy <0,1,1>, fused_energy <1,1,1>.
+#define PDLAB_KERNELS(fn, drift) \
+  Kernels { fn<false, true, false>, fn<true, false, false>, fn<true, true, false>, fn<false, false, true>, \
+            fn<false, true, true>, fn<true, true, true>, drift }
 Kernels kernels(Isa isa) {
   switch (isa) {
-    case Isa::Avx512: return {units_avx512<true, false>, units_avx512<false, true>, units_avx512<true, true>, units_avx512<true, false, true>};
-    case Isa::Avx2: return {units_avx2<true, false>, units_avx2<false, true>, units_avx2<true, true>, units_avx2<true, false, true>};
+    case Isa::Avx512: return PDLAB_KERNELS(units_avx512, drift_avx512);
+    case Isa::Avx2: return PDLAB_KERNELS(units_avx2, drift_avx2);
     case Isa::Scalar: break;
   }
-  return {units_scalar<true, false>, units_scalar<false, true>, units_scalar<true, true>, units_scalar<true, false, true>};
+  return PDLAB_KERNELS(units_scalar, drift_scalar);
 }
+#undef PDLAB_KERNELS
 
 }  // namespace pdlab::bondk
 

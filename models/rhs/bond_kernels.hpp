@@ -83,19 +83,47 @@ struct Rows {
   // Written when a bond breaks (the BondFamily's own arrays) and read then:
   uint8_t* broken = nullptr;
   double* kf_double = nullptr;
+  uint8_t* row_broke = nullptr;  // BondFamily::row_broke: row i lost a bond
   const uint8_t* near_tip = nullptr;
 };
 
-// Units [u0, u1). Force: a[2i], a[2i+1] = sum_j f e / rho_i for their rows; Break: bonds with
-// d > thr break (kf = 0, thr = inf, broken = 1, kf_double = 0), and with Force they carry no force
-// in this pass. Energy (the `energy` loop): a[i] = W_i = sum_j kf |xi|^2 s^2 / 4 (the strain energy
-// density, c s^2 |xi| beta V_j / 4 per bond), s = d / (|xi| r + |xi|^2) in float, summed in double.
-// Returns the number of directed bonds broken; sets *tip when a near-tip row lost one.
-using UnitsFn = size_t (*)(const Rows& R, uint32_t u0, uint32_t u1, double* a, int* tip);
+// What one call writes. Rows are written by the thread whose units hold them, so none of these
+// needs synchronising.
+struct Out {
+  double* a = nullptr;  // Acc: a[2i], a[2i+1] = sum_j f e / rho_i
+  double* W = nullptr;  // Energy: W[i] = sum_j kf |xi|^2 s^2 / 4
+  double* v = nullptr;  // with Acc, when set: velocity Verlet's closing kick v[2i..] += kick * a[2i..]
+  double kick = 0;
+};
+// What one thread's call counts (its own copy; the caller reduces them).
+struct Tally {
+  size_t broken = 0;  // directed bonds broken
+  int tip = 0;        // a near-tip row lost a bond
+  uint32_t bad = 0;   // a kicked velocity is NaN or Inf (nonfinite_bit, finite.hpp)
+};
+
+// Units [u0, u1), in three independent parts picked at compile time:
+//   Break: bonds with d > thr break (kf = 0, thr = inf, broken = 1, kf_double = 0, row_broke = 1)
+//     and carry no force or energy in this pass;
+//   Acc: accelerations, and the closing kick when Out::v is set;
+//   Energy: the strain energy density W_i = sum_j c s^2 |xi| beta V_j / 4 = sum_j kf |xi|^2 s^2 / 4,
+//     per bond w = (f q) r^2 / 4 in float (q = d / (|xi| r + r^2), f = kf q: kf (r - |xi|)^2 with
+//     no cancellation), summed in double. A bond shrunk to zero length (r = 0: points meeting,
+//     which needs no contact model to happen) counts 0 there instead of kf |xi|^2 / 4.
+using UnitsFn = void (*)(const Rows& R, uint32_t u0, uint32_t u1, const Out& o, Tally& t);
+
+// Velocity Verlet's opening kick and drift of points [i0, i1), with the float copy of the new u
+// that the units read: v += kick a, u += h v (x, y interleaved), ux = float(u_x - cx),
+// uy = float(u_y - cy). The same IEEE operations on every instruction set. Returns the OR of
+// nonfinite_bit (finite.hpp) over the new u.
+using DriftFn = uint32_t (*)(double* __restrict u, double* __restrict v, const double* __restrict a, double kick,
+                             double h, double cx, double cy, float* __restrict ux, float* __restrict uy, long i0, long i1);
 
 enum class Isa { Scalar, Avx2, Avx512 };
 struct Kernels {
-  UnitsFn force = nullptr, brk = nullptr, fused = nullptr, energy = nullptr;
+  UnitsFn force = nullptr, brk = nullptr, fused = nullptr, energy = nullptr;  // Acc; Break; both; Energy
+  UnitsFn force_energy = nullptr, fused_energy = nullptr;                     // Acc + Energy; all three
+  DriftFn drift = nullptr;
 };
 bool isa_supported(Isa isa);
 Isa best_isa();

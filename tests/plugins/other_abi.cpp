@@ -1,5 +1,5 @@
 // A test plugin of this pdlab version but an older plugin interface: it writes the entry points
-// by hand, as PDLAB_PLUGIN_ENTRY did before PDLAB_PLUGIN_ABI_VERSION was last bumped, returning
+// by hand, as PDLAB_PLUGIN_ENTRY does but with an older interface number, returning
 // "pdlab <this version> plugin-abi 0". The loader must refuse it (exit 2, one line naming the
 // file) without calling its registration function. Used by tests/test_plugins.cpp.
 #include <cstdlib>

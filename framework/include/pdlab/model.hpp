@@ -39,6 +39,9 @@ struct BondFamily {
   std::vector<double> rc2;       // (|xi| (1 + s0))^2: the bond breaks when |y|^2 exceeds it [m^2]
   std::vector<double> s0;        // critical stretch [1]
   std::vector<uint8_t> broken;   // 1 once broken (pre-cracks included)
+  // Per point (n): 1 once row i lost a bond since the damage field was last brought up to date.
+  // Whatever breaks a bond sets it; System::damage() recounts those rows only and clears them.
+  std::vector<uint8_t> row_broke;
   size_t size() const { return nbr.size(); }
 };
 

@@ -59,6 +59,7 @@ public:
   // a[2i], a[2i+1] = internal force density / rho_i (loads are added by the System).
   virtual void acceleration(const double* u, double* a) const = 0;
   // Break every intact, breakable bond stretched past s0; returns how many directed bonds broke.
+  // A broken bond k of row i gets broken[k] = 1, kf[k] = 0 and row_broke[i] = 1 (BondFamily).
   // `near_tip` marks points within a horizon of a pre-crack tip; *tip_break is set when one of
   // them lost a bond.
   virtual size_t break_bonds(const double* u, const std::vector<uint8_t>& near_tip, bool* tip_break) = 0;
@@ -70,6 +71,26 @@ public:
     acceleration(u, a);
     return nb;
   }
+  // Optional: one velocity-Verlet step with its point updates folded into the model's own passes
+  // over the points (System::verlet_step calls it):
+  //   v += kick0 a;  u += drift v;  [fracture: break_bonds(u)];  a = acceleration(u);  v += kick1 a
+  // for every point, a being the model's own acceleration (the System then redoes the closing
+  // kick of the points under loads), and with W set the strain energy density of the new u after
+  // this step's breaks. Sets broken, tip_break as break_bonds does, and nonfinite when a new u or
+  // v is NaN or Inf. The result must equal those operations done one after the other, bit for bit.
+  // A model that does not fuse keeps this default (false), and the System runs them in turn.
+  struct VerletStep {
+    double* u;  // in u(n), out u(n+1)
+    double* v;  // in v(n), out v(n+1)
+    double* a;  // in a(n), out a(n+1)
+    double kick0, drift, kick1;
+    bool fracture;
+    const std::vector<uint8_t>* near_tip;
+    double* W;  // nullptr: no energy wanted
+    size_t broken = 0;
+    bool tip_break = false, nonfinite = false;
+  };
+  virtual bool verlet_step(VerletStep& /*step*/) { return false; }
   // Strain energy density per point [J/m^3].
   virtual void strain_energy_density(const double* u, double* W) const = 0;
   // sum_j V_j c_ij / |xi_ij| per point, for the Silling-Askari stable step.

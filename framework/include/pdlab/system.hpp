@@ -5,6 +5,7 @@
 #pragma once
 #include <atomic>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -61,8 +62,27 @@ public:
   void acceleration(double t, const double* u, double* a);
   // Post-step bond breaking on an accepted displacement field. Returns directed bonds broken.
   size_t break_bonds(double t, const double* u);
-  // break_bonds(t, u) then acceleration(t, u, a), fused into one pass where the model can.
+  // break_bonds(t, u) then acceleration(t, u, a), fused into one pass where the model can. Called
+  // on the accepted state at t (which stays as it is until the step's end).
   void break_and_accelerate(double t, const double* u, double* a);
+  // One velocity-Verlet step of the state to t1, a holding a(n) and then a(n+1):
+  //   v += kick0 a;  u += drift v;  break bonds at u;  a = a(t1, u);  v += kick1 a.
+  // Folded into the model's own pass over the points where it can (RightHandSide::verlet_step),
+  // bit for bit the same as those operations in turn. Checks the new state for NaN and Inf on the
+  // way (take_state_check).
+  void verlet_step(double t1, double kick0, double drift, double kick1, double* a);
+  // Whether the step just taken checked its new state for NaN/Inf, and what it found. Reset by
+  // the call: an observer that gets `unchecked` scans the state itself.
+  enum class StateCheck { unchecked, finite, nonfinite };
+  StateCheck take_state_check() {
+    const StateCheck c = state_check_;
+    state_check_ = StateCheck::unchecked;
+    return c;
+  }
+  // The driver will sample the strain energy at the stop time t: the evaluation on the accepted
+  // state there computes it in the same pass where the model can, and strain_energy() and
+  // strain_energy_density() then use it until the next evaluation.
+  void want_strain_energy_at(double t) { energy_wanted_t_ = t; }
   // Called after every accepted step with the full state; observers (probes, work, fault checks)
   // hang here. Throws UnstableError to stop the run.
   std::function<void(long step, double t, const double* u, const double* v)> after_step;
@@ -71,12 +91,21 @@ public:
 
   // --- counters ---
   long rhs_evaluations = 0;
+  // Wall time spent inside acceleration, break_bonds, break_and_accelerate and verlet_step [s]:
+  // the model and the point updates folded into it. The rest of a run's stepping is the
+  // framework's (loads' power, observers, samples, output). Two clock reads per call.
+  double model_seconds = 0;
   size_t broken_directed = 0;  // by fracture (not pre-cracks)
   std::optional<double> initiation_time;
-  bool damage_dirty = true;
 
   // --- fields (computed on demand) ---
-  void damage(std::vector<double>& D) const;
+  // Damage per point, 1 - sum of intact wv / sum of all wv. Kept up to date from the rows that
+  // lost bonds since the last call (BondFamily::row_broke); a recount of those rows, so bit for
+  // bit what a full recount gives.
+  const std::vector<double>& damage();
+  void damage(std::vector<double>& D) { D = damage(); }
+  // After writing bonds.broken directly (a checkpoint's restore): recount every row next time.
+  void invalidate_damage();
   void strain_energy_density(std::vector<double>& W) const;
   double kinetic_energy() const;
   double strain_energy() const;
@@ -88,7 +117,17 @@ public:
 private:
   void add_loads(double t, double* a) const;
   void record_breaks(double t, size_t nb, bool tip);
+  // An evaluation that does not leave the strain energy of S.u() behind.
+  void evaluation_without_energy() { energy_valid_ = false; }
   ExperimentConfig cfg_;
+  std::vector<uint32_t> load_points_;  // points under any load, sorted, once each
+  std::vector<double> v_half_;         // their v + kick0 a during verlet_step (2 per point)
+  StateCheck state_check_ = StateCheck::unchecked;
+  double energy_wanted_t_ = std::numeric_limits<double>::quiet_NaN();
+  mutable std::vector<double> energy_W_;  // strain energy density of u(), when energy_valid_
+  bool energy_valid_ = false;
+  std::vector<double> damage_;
+  size_t damage_broken_ = 0;  // broken_directed when damage_ was last brought up to date
 };
 
 }  // namespace pdlab
