@@ -17,9 +17,10 @@
 //   BM_whole_run      (runs first) `pdlab run experiments/rousseau_single.toml` as a child process, asking for
 //                     summary.json only (no snapshots, no plots): process wall time, the stepping
 //                     time summary.json reports, the child's peak memory (wait4 ru_maxrss), and
-//                     the framework's share: 1 - steps x (one BM_verlet_step timed right after the
-//                     run, same threads) / stepping time, median over the repetitions; and the
-//                     share beyond the RHS alone, with fused passes in place of whole steps
+//                     the framework's share measured in the run (1 - model_time_s / wall_time_s:
+//                     the stepping outside the model's calls), and after each run the cost of the
+//                     point updates folded into a step (step / fused pass - 1, interleaved pairs);
+//                     medians over the repetitions
 // `pdlab bench` runs this with --benchmark_repetitions (default 5) and this program then prints a
 // summary of the medians: rates per thread count, ratios against the plain loops, the framework's
 // share of a run, peak memory and bytes per bond.
@@ -299,28 +300,25 @@ ChildRun run_child(int threads, const std::string& out, const std::vector<std::s
   return r;
 }
 
-// Median wall times of one fused pass (break + force, mixed: the RHS alone) and of one whole
-// velocity-Verlet step (BM_verlet_step) on the paper plate, interleaved.
-std::pair<double, double> median_pass_and_step_seconds(int threads) {
+// The cost of velocity Verlet's point updates (kick, drift, kick, loaded points) folded into a
+// fused pass: one whole step (BM_verlet_step) against one fused pass (break + force, mixed: the
+// RHS alone) on the paper plate, timed in interleaved pairs so that both see the same machine
+// load; the median over 41 pairs of step / pass - 1.
+double point_update_share(int threads) {
   omp_set_num_threads(threads);
   pdlab::System& S = paper_plate();
-  std::vector<double> a(2 * S.n(), 0.0);
-  std::vector<double> tp, ts;
+  std::vector<double> a(2 * S.n(), 0.0), ratio;
   bool tip = false;
   for (int k = 0; k < 42; ++k) {
-    auto t0 = std::chrono::steady_clock::now();
+    const auto t0 = std::chrono::steady_clock::now();
     benchmark::DoNotOptimize(S.rhs_model->break_and_accelerate(S.u(), a.data(), S.near_tip, &tip));
-    auto t1 = std::chrono::steady_clock::now();
+    const auto t1 = std::chrono::steady_clock::now();
     S.verlet_step(0.0, 0.0, 0.0, 0.0, a.data());
     const auto t2 = std::chrono::steady_clock::now();
-    if (k > 0) {
-      tp.push_back(std::chrono::duration<double>(t1 - t0).count());
-      ts.push_back(std::chrono::duration<double>(t2 - t1).count());
-    }
+    if (k > 0) ratio.push_back(std::chrono::duration<double>(t2 - t1).count() / std::chrono::duration<double>(t1 - t0).count());
   }
-  std::sort(tp.begin(), tp.end());
-  std::sort(ts.begin(), ts.end());
-  return {tp[tp.size() / 2], ts[ts.size() / 2]};
+  std::sort(ratio.begin(), ratio.end());
+  return ratio[ratio.size() / 2] - 1.0;
 }
 
 // The whole run, repeated; each repetition also times the fused pass right after it (above).
@@ -329,20 +327,16 @@ void BM_whole_run(benchmark::State& st) {
   const std::string out = "/tmp/pdlab_bench_run_" + std::to_string(getpid());
   double wall = 0, stepping = 0, setup = 0, maxrss = 0, evals = 0, bonds = 0, cpu = 0;
   try {
-    std::vector<double> shares, beyond_rhs;
+    std::vector<double> shares, updates;
     for (auto _ : st) {
       const ChildRun r = run_child(threads, out, {});
       st.SetIterationTime(r.wall);
       const auto& s = r.summary;
-      // The framework's share of this run: its stepping time against whole velocity-Verlet steps
-      // timed right after it, on as many threads (median of 41), so both see the same machine
-      // load; and, beyond the RHS alone, against fused passes (the integrator's point updates
-      // then count as overhead too). The first run's peak memory is the one reported: once the
-      // plate exists in this process a forked child counts it as its own.
-      const auto [pass, step] = median_pass_and_step_seconds(threads);
-      const double stepping_s = s["wall_time_s"].get<double>();
-      shares.push_back(1.0 - s["steps"].get<double>() * step / stepping_s);
-      beyond_rhs.push_back(1.0 - s["rhs_evaluations"].get<double>() * pass / stepping_s);
+      // The framework's share of this run, measured in the run itself: the stepping time outside
+      // the model's calls (summary.json's model_time_s). The first run's peak memory is the one
+      // reported: once the plate exists in this process a forked child counts it as its own.
+      shares.push_back(1.0 - s["model_time_s"].get<double>() / s["wall_time_s"].get<double>());
+      updates.push_back(point_update_share(threads));
       wall += r.wall;
       cpu += r.cpu;
       stepping += s["wall_time_s"].get<double>();
@@ -352,9 +346,9 @@ void BM_whole_run(benchmark::State& st) {
       if (maxrss == 0) maxrss = r.maxrss;
     }
     std::sort(shares.begin(), shares.end());
-    std::sort(beyond_rhs.begin(), beyond_rhs.end());
+    std::sort(updates.begin(), updates.end());
     if (!shares.empty()) st.counters["framework_share"] = shares[shares.size() / 2];
-    if (!beyond_rhs.empty()) st.counters["beyond_rhs_share"] = beyond_rhs[beyond_rhs.size() / 2];
+    if (!updates.empty()) st.counters["point_update_share"] = updates[updates.size() / 2];
   } catch (const std::exception& e) {
     st.SkipWithError(e.what());
   }
@@ -435,7 +429,6 @@ void print_summary(const Collector& c) {
   }
   for (int t : {1, 2}) {
     const Collector::Result* w = get("BM_whole_run", t);
-    const Collector::Result* k = get("BM_fused", t);
     if (!w) continue;
     const auto& C = w->counters;
     const double step = C.at("stepping_s").value;
@@ -444,13 +437,10 @@ void print_summary(const Collector& c) {
                 C.at("bond_updates_per_s").value);
     std::printf("\n");
     if (C.count("framework_share"))
-      std::printf("  framework (loads, observers, samples, output) %.1f%% of the stepping, against whole velocity-Verlet "
-                  "steps timed right after each run; everything beyond the RHS alone %.1f%%, against fused passes\n",
-                  100.0 * C.at("framework_share").value, 100.0 * C.at("beyond_rhs_share").value);
-    const Collector::Result* vv = get("BM_verlet_step", t);
-    if (k && vv)
-      std::printf("  one velocity-Verlet step %.0f us = %.3f x a fused pass (medians): its point updates cost %.1f%%\n",
-                  1e6 * vv->seconds, vv->seconds / k->seconds, 100.0 * (vv->seconds / k->seconds - 1.0));
+      std::printf("  framework (loads' power, observers, samples, output): %.1f%% of the stepping, measured in each run "
+                  "(1 - model_time_s / wall_time_s); velocity Verlet's point updates add %.1f%% to a fused pass "
+                  "(interleaved pairs)\n",
+                  100.0 * C.at("framework_share").value, 100.0 * C.at("point_update_share").value);
     const double bonds = C.at("bonds").value, rss = C.at("peak_rss_bytes").value;
     if (t == 1)
       std::printf("memory: peak RSS of pdlab run %.1f MiB = %.1f B per directed bond (all arrays, %.0f bonds); the "

@@ -18,6 +18,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -184,6 +185,38 @@ TEST_CASE("velocity Verlet: the step folded into the mixed pass equals kick, dri
       if (fracture) CHECK(A.broken_directed > 100);
       else CHECK(A.broken_directed == 0);
       CHECK(same_bits(A.damage(), B.damage()));  // row by row against B's single full count
+    }
+  }
+}
+
+TEST_CASE("velocity Verlet: the fused step reports a NaN or Inf in the new u or v at once (every ISA, inner and edge rows)") {
+  // The run's observer skips its scan of the state when the step checked it (take_state_check):
+  // the check must see a bad u (the drift's test) and a bad v that only the closing kick makes
+  // (u finite but beyond float range, so the forces and then v turn NaN: the kick's test).
+  register_builtin_plugins();
+  for (const char* simd : {"scalar", "avx2", "avx512"}) {
+    if (!isa_available(simd)) continue;
+    CAPTURE(simd);
+    const ExperimentConfig cfg = load_experiment_text(cracked_plate(fmt::format("simd = \"{}\"", simd)), "perf_plate.toml");
+    const int nx = System(cfg).points.nx;
+    // An inner point (its row in a group of like rows) and a corner (a single row).
+    for (const size_t point : {static_cast<size_t>(10 * nx + nx / 2), size_t{0}}) {
+      for (const int fault : {0, 1, 2}) {  // none; u = NaN; v at the edge of double range
+        CAPTURE(point);
+        CAPTURE(fault);
+        System S(cfg);
+        std::vector<double> a(2 * S.n());
+        S.acceleration(0.0, S.u(), a.data());
+        if (fault == 1) S.u()[2 * point + 1] = std::numeric_limits<double>::quiet_NaN();
+        if (fault == 2) S.v()[2 * point] = std::numeric_limits<double>::max();
+        const double h = *cfg.time.dt;
+        S.verlet_step(h, 0.5 * h, h, 0.5 * h, a.data());
+        const bool scan_bad = std::any_of(S.state.begin(), S.state.end(), [](double x) { return !std::isfinite(x); });
+        CHECK(scan_bad == (fault != 0));
+        if (fault == 2) CHECK(std::isfinite(S.u()[2 * point]));  // only v went bad
+        CHECK(S.take_state_check() == (scan_bad ? System::StateCheck::nonfinite : System::StateCheck::finite));
+        CHECK(S.take_state_check() == System::StateCheck::unchecked);  // taken once
+      }
     }
   }
 }

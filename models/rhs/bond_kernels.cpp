@@ -142,6 +142,28 @@ PDLAB_AVX2 inline __m256 clear_lanes_avx2(__m256 v, int bits) {
   return _mm256_and_ps(v, _mm256_castsi256_ps(_mm256_cmpeq_epi32(hit, _mm256_setzero_si256())));
 }
 
+// store_row for 4 consecutive rows i0.. at once: their x and y sums (one row per lane) become
+// interleaved a and kicked v with the same operations; the NaN/Inf test is x - x != 0.
+PDLAB_AVX2 inline void store4_avx2(const Rows& R, const Out& o, Tally& tl, uint32_t i0, __m256d sx, __m256d sy) {
+  const __m256d ir = _mm256_loadu_pd(R.inv_rho + i0);
+  const __m256d ax = _mm256_mul_pd(sx, ir), ay = _mm256_mul_pd(sy, ir);
+  const __m256d lo = _mm256_unpacklo_pd(ax, ay), hi = _mm256_unpackhi_pd(ax, ay);  // rows 0, 2 / 1, 3
+  const __m256d a0 = _mm256_permute2f128_pd(lo, hi, 0x20), a1 = _mm256_permute2f128_pd(lo, hi, 0x31);
+  double* pa = o.a + 2 * static_cast<size_t>(i0);
+  _mm256_storeu_pd(pa, a0), _mm256_storeu_pd(pa + 4, a1);
+  if (o.v) {
+    double* pv = o.v + 2 * static_cast<size_t>(i0);
+    const __m256d k = _mm256_set1_pd(o.kick);
+    const __m256d v0 = _mm256_add_pd(_mm256_loadu_pd(pv), _mm256_mul_pd(k, a0));
+    const __m256d v1 = _mm256_add_pd(_mm256_loadu_pd(pv + 4), _mm256_mul_pd(k, a1));
+    _mm256_storeu_pd(pv, v0), _mm256_storeu_pd(pv + 4, v1);
+    const __m256d z = _mm256_setzero_pd();
+    const int ok = _mm256_movemask_pd(_mm256_cmp_pd(_mm256_sub_pd(v0, v0), z, _CMP_EQ_OQ)) &
+                   _mm256_movemask_pd(_mm256_cmp_pd(_mm256_sub_pd(v1, v1), z, _CMP_EQ_OQ));
+    if (ok != 0xF) tl.bad |= 0x80000000u;
+  }
+}
+
 template <bool Break, bool Acc, bool Energy>
 PDLAB_AVX2 void group_avx2(const Rows& R, const Unit& U, const Out& o, Tally& tl) {
   constexpr bool Force = Acc || Energy;
@@ -177,7 +199,10 @@ PDLAB_AVX2 void group_avx2(const Rows& R, const Unit& U, const Out& o, Tally& tl
         if (Energy) accumulate_avx2(sw, energy_avx2(f, q, r2));
       }
     }
-    if (Force) {
+    if (Force && 8 * h + 8 <= U.nrows) {  // all 8 rows: vector stores
+      if (Acc) store4_avx2(R, o, tl, i0, sx[0], sy[0]), store4_avx2(R, o, tl, i0 + 4, sx[1], sy[1]);
+      if (Energy) _mm256_storeu_pd(o.W + i0, sw[0]), _mm256_storeu_pd(o.W + i0 + 4, sw[1]);
+    } else if (Force) {
       alignas(32) double tx[8], ty[8], tw[8];
       _mm256_store_pd(tx, sx[0]), _mm256_store_pd(tx + 4, sx[1]);
       _mm256_store_pd(ty, sy[0]), _mm256_store_pd(ty + 4, sy[1]);
@@ -271,6 +296,27 @@ PDLAB_AVX512 inline void accumulate_avx512(__m512d* s, __m512 v) {
   s[1] = _mm512_add_pd(s[1], _mm512_cvtps_pd(_mm256_castpd_ps(_mm512_extractf64x4_pd(_mm512_castps_pd(v), 1))));
 }
 
+// store_row for 8 consecutive rows i0.. at once (see store4_avx2).
+PDLAB_AVX512 inline void store8_avx512(const Rows& R, const Out& o, Tally& tl, uint32_t i0, __m512d sx, __m512d sy) {
+  const __m512i lo = _mm512_setr_epi64(0, 8, 1, 9, 2, 10, 3, 11), hi = _mm512_setr_epi64(4, 12, 5, 13, 6, 14, 7, 15);
+  const __m512d ir = _mm512_loadu_pd(R.inv_rho + i0);
+  const __m512d ax = _mm512_mul_pd(sx, ir), ay = _mm512_mul_pd(sy, ir);
+  const __m512d a0 = _mm512_permutex2var_pd(ax, lo, ay), a1 = _mm512_permutex2var_pd(ax, hi, ay);
+  double* pa = o.a + 2 * static_cast<size_t>(i0);
+  _mm512_storeu_pd(pa, a0), _mm512_storeu_pd(pa + 8, a1);
+  if (o.v) {
+    double* pv = o.v + 2 * static_cast<size_t>(i0);
+    const __m512d k = _mm512_set1_pd(o.kick);
+    const __m512d v0 = _mm512_add_pd(_mm512_loadu_pd(pv), _mm512_mul_pd(k, a0));
+    const __m512d v1 = _mm512_add_pd(_mm512_loadu_pd(pv + 8), _mm512_mul_pd(k, a1));
+    _mm512_storeu_pd(pv, v0), _mm512_storeu_pd(pv + 8, v1);
+    const __m512d z = _mm512_setzero_pd();
+    const __mmask8 ok = _mm512_cmp_pd_mask(_mm512_sub_pd(v0, v0), z, _CMP_EQ_OQ) &
+                        _mm512_cmp_pd_mask(_mm512_sub_pd(v1, v1), z, _CMP_EQ_OQ);
+    if (ok != 0xFF) tl.bad |= 0x80000000u;
+  }
+}
+
 template <bool Break, bool Acc, bool Energy>
 PDLAB_AVX512 void group_avx512(const Rows& R, const Unit& U, const Out& o, Tally& tl) {
   constexpr bool Force = Acc || Energy;
@@ -305,7 +351,10 @@ PDLAB_AVX512 void group_avx512(const Rows& R, const Unit& U, const Out& o, Tally
       if (Energy) accumulate_avx512(sw, energy_avx512(f, q, r2));
     }
   }
-  if (Force) {
+  if (Force && U.nrows == kLanes) {  // all 16 rows: vector stores
+    if (Acc) store8_avx512(R, o, tl, i0, sx[0], sy[0]), store8_avx512(R, o, tl, i0 + 8, sx[1], sy[1]);
+    if (Energy) _mm512_storeu_pd(o.W + i0, sw[0]), _mm512_storeu_pd(o.W + i0 + 8, sw[1]);
+  } else if (Force) {
     alignas(64) double tx[16], ty[16], tw[16];
     _mm512_store_pd(tx, sx[0]), _mm512_store_pd(tx + 8, sx[1]);
     _mm512_store_pd(ty, sy[0]), _mm512_store_pd(ty + 8, sy[1]);
