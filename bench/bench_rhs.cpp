@@ -19,8 +19,8 @@
 //                     time summary.json reports, the child's peak memory (wait4 ru_maxrss), and
 //                     the framework's share measured in the run (1 - model_time_s / wall_time_s:
 //                     the stepping outside the model's calls), and after each run the cost of the
-//                     point updates folded into a step (step / fused pass - 1, interleaved pairs);
-//                     medians over the repetitions
+//                     point updates folded into a step (step / fused pass - 1, interleaved with the
+//                     same step done in turn); medians over the repetitions
 // `pdlab bench` runs this with --benchmark_repetitions (default 5) and this program then prints a
 // summary of the medians: rates per thread count, ratios against the plain loops, the framework's
 // share of a run, peak memory and bytes per bond.
@@ -302,23 +302,43 @@ ChildRun run_child(int threads, const std::string& out, const std::vector<std::s
 
 // The cost of velocity Verlet's point updates (kick, drift, kick, loaded points) folded into a
 // fused pass: one whole step (BM_verlet_step) against one fused pass (break + force, mixed: the
-// RHS alone) on the paper plate, timed in interleaved pairs so that both see the same machine
-// load; the median over 41 pairs of step / pass - 1.
-double point_update_share(int threads) {
+// RHS alone) on the paper plate, timed in interleaved triples with the same step done in turn
+// (the two vector loops around System::break_and_accelerate, as before the fold), so that all
+// three see the same machine load; medians over 41 triples of step / pass - 1.
+struct PointUpdates {
+  double folded = 0, in_turn = 0;
+};
+PointUpdates point_update_share(int threads) {
   omp_set_num_threads(threads);
   pdlab::System& S = paper_plate();
-  std::vector<double> a(2 * S.n(), 0.0), ratio;
+  const long m = static_cast<long>(2 * S.n());
+  std::vector<double> a(2 * S.n(), 0.0), folded, in_turn;
+  double* u = S.u();
+  double* v = S.v();
+  const double half = 0.0, h = 0.0;  // zero steps: the state does not drift between repetitions
   bool tip = false;
+  using C = std::chrono::steady_clock;
+  const auto sec = [](C::time_point x, C::time_point y) { return std::chrono::duration<double>(y - x).count(); };
   for (int k = 0; k < 42; ++k) {
-    const auto t0 = std::chrono::steady_clock::now();
+    const auto t0 = C::now();
     benchmark::DoNotOptimize(S.rhs_model->break_and_accelerate(S.u(), a.data(), S.near_tip, &tip));
-    const auto t1 = std::chrono::steady_clock::now();
+    const auto t1 = C::now();
     S.verlet_step(0.0, 0.0, 0.0, 0.0, a.data());
-    const auto t2 = std::chrono::steady_clock::now();
-    if (k > 0) ratio.push_back(std::chrono::duration<double>(t2 - t1).count() / std::chrono::duration<double>(t1 - t0).count());
+    const auto t2 = C::now();
+#pragma omp parallel for schedule(static)
+    for (long q = 0; q < m; ++q) {
+      v[q] += half * a[q];
+      u[q] += h * v[q];
+    }
+    S.break_and_accelerate(0.0, u, a.data());
+#pragma omp parallel for schedule(static)
+    for (long q = 0; q < m; ++q) v[q] += half * a[q];
+    const auto t3 = C::now();
+    if (k > 0) folded.push_back(sec(t1, t2) / sec(t0, t1) - 1.0), in_turn.push_back(sec(t2, t3) / sec(t0, t1) - 1.0);
   }
-  std::sort(ratio.begin(), ratio.end());
-  return ratio[ratio.size() / 2] - 1.0;
+  std::sort(folded.begin(), folded.end());
+  std::sort(in_turn.begin(), in_turn.end());
+  return {folded[folded.size() / 2], in_turn[in_turn.size() / 2]};
 }
 
 // The whole run, repeated; each repetition also times the fused pass right after it (above).
@@ -327,7 +347,7 @@ void BM_whole_run(benchmark::State& st) {
   const std::string out = "/tmp/pdlab_bench_run_" + std::to_string(getpid());
   double wall = 0, stepping = 0, setup = 0, maxrss = 0, evals = 0, bonds = 0, cpu = 0;
   try {
-    std::vector<double> shares, updates;
+    std::vector<double> shares, updates, updates_in_turn;
     for (auto _ : st) {
       const ChildRun r = run_child(threads, out, {});
       st.SetIterationTime(r.wall);
@@ -336,7 +356,9 @@ void BM_whole_run(benchmark::State& st) {
       // the model's calls (summary.json's model_time_s). The first run's peak memory is the one
       // reported: once the plate exists in this process a forked child counts it as its own.
       shares.push_back(1.0 - s["model_time_s"].get<double>() / s["wall_time_s"].get<double>());
-      updates.push_back(point_update_share(threads));
+      const PointUpdates pu = point_update_share(threads);
+      updates.push_back(pu.folded);
+      updates_in_turn.push_back(pu.in_turn);
       wall += r.wall;
       cpu += r.cpu;
       stepping += s["wall_time_s"].get<double>();
@@ -347,8 +369,10 @@ void BM_whole_run(benchmark::State& st) {
     }
     std::sort(shares.begin(), shares.end());
     std::sort(updates.begin(), updates.end());
+    std::sort(updates_in_turn.begin(), updates_in_turn.end());
     if (!shares.empty()) st.counters["framework_share"] = shares[shares.size() / 2];
     if (!updates.empty()) st.counters["point_update_share"] = updates[updates.size() / 2];
+    if (!updates_in_turn.empty()) st.counters["point_update_share_in_turn"] = updates_in_turn[updates_in_turn.size() / 2];
   } catch (const std::exception& e) {
     st.SkipWithError(e.what());
   }
@@ -438,9 +462,10 @@ void print_summary(const Collector& c) {
     std::printf("\n");
     if (C.count("framework_share"))
       std::printf("  framework (loads' power, observers, samples, output): %.1f%% of the stepping, measured in each run "
-                  "(1 - model_time_s / wall_time_s); velocity Verlet's point updates add %.1f%% to a fused pass "
-                  "(interleaved pairs)\n",
-                  100.0 * C.at("framework_share").value, 100.0 * C.at("point_update_share").value);
+                  "(1 - model_time_s / wall_time_s)\n  velocity Verlet's point updates add %.1f%% to a fused pass "
+                  "folded into it (%.1f%% as two loops around it), interleaved\n",
+                  100.0 * C.at("framework_share").value, 100.0 * C.at("point_update_share").value,
+                  100.0 * C.at("point_update_share_in_turn").value);
     const double bonds = C.at("bonds").value, rss = C.at("peak_rss_bytes").value;
     if (t == 1)
       std::printf("memory: peak RSS of pdlab run %.1f MiB = %.1f B per directed bond (all arrays, %.0f bonds); the "
