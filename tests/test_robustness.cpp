@@ -7,7 +7,8 @@
 //   2. output integrity: write_file_atomic and write_checkpoint on a full device (/dev/full) and
 //      in a folder that cannot exist; `pdlab run -o` below a regular file; a run whose files may
 //      not grow past 256 KiB (RLIMIT_FSIZE, as a full disk): one line, status "failed", the
-//      snapshots before the failure intact.
+//      snapshots before the failure intact; an HDF5 write failing inside a snapshot leaves
+//      fields.h5.incomplete and no index.
 //   3. every input in tests/fuzz/regressions/ (inputs that once crashed the loader under the
 //      fuzzer) loads or gives an InputError.
 // The kill instant is random (seeded from the clock, printed); PDLAB_KILL_SEED=N repeats one.
@@ -352,6 +353,25 @@ TEST_CASE("robustness: a full device or an impossible folder gives a clear error
     CHECK(err[0].rfind("pdlab: error: ", 0) == 0);
     CHECK(err[0].find("Not a directory") != std::string::npos);
     CHECK(read_text(tmp / "plain") == "x");
+  }
+  SUBCASE("an HDF5 write failing inside a snapshot: the file is renamed .incomplete, its index removed, the error says so") {
+    Points P;
+    P.n = 4, P.nx = 2, P.ny = 2, P.dx = 1e-3;
+    P.x = {0.5e-3, 1.5e-3, 0.5e-3, 1.5e-3};
+    P.y = {0.5e-3, 0.5e-3, 1.5e-3, 1.5e-3};
+    const std::vector<double> D = {0.0, 0.25, 0.5, 1.0};
+    FieldWriter w(tmp.path.string(), P);
+    w.write_snapshot(0.0, {{"damage", 1, D.data()}});
+    REQUIRE(fs::exists(tmp / "fields.h5"));
+    REQUIRE(fs::exists(tmp / "fields.xmf"));
+    // The second dataset of one name fails in HDF5 after the group and the first were created.
+    const std::string expect = "renamed to " + (tmp / "fields.h5").string() + ".incomplete";
+    CHECK_THROWS_WITH_AS(w.write_snapshot(1e-6, {{"damage", 1, D.data()}, {"damage", 1, D.data()}}),
+                         doctest::Contains(expect.c_str()), std::runtime_error);
+    CHECK_FALSE(fs::exists(tmp / "fields.h5"));  // nothing that passes for a result
+    CHECK(fs::exists(tmp / "fields.h5.incomplete"));
+    CHECK_FALSE(fs::exists(tmp / "fields.xmf"));
+    CHECK_THROWS_WITH_AS(w.write_snapshot(2e-6, {{"damage", 1, D.data()}}), doctest::Contains("is closed"), std::runtime_error);
   }
   SUBCASE("a run whose files may not grow past 256 KiB (as a full disk): status failed, earlier snapshots intact") {
     // fields.h5 holds 3200 x 2 coordinates (51 KB) and 3200 x 5 doubles (128 KB) per snapshot:
