@@ -308,7 +308,8 @@ TEST_CASE("plugins: pdlab refuses bad plugin files with exit 2 and one line nami
   const std::string notes = (c.tmp / "notes.txt").string();
   const std::string syslib = system_library();
   const std::vector<std::string> subs = {"list", "describe geometric", fmt::format("check {}", quote(experiment)),
-                                         fmt::format("run {} -o {} -q -t 1", quote(experiment), quote(out))};
+                                         fmt::format("run {} -o {} -q -t 1", quote(experiment), quote(out)),
+                                         "validate --quick", "reproduce --quick", "study stability --quick"};
   for (const auto& sub : subs) {
     CAPTURE(sub);
     c.refused(fmt::format("{} --plugin {}", sub, quote(missing)), missing, "plugin file not found (--plugin)");

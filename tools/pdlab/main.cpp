@@ -178,8 +178,10 @@ int main(int argc, char** argv) {
   auto* describe = app.add_subcommand("describe", "print a plugin's parameter schema");
   describe->add_option("plugin", describe_name, "plugin name")->required();
   // Plugin libraries from outside the tree, loaded before the file is read (docs/plugins.md).
+  // validate, reproduce and study load them too (a bad one is refused before any run starts) and
+  // hand them on to every pdlab run they start, through PDLAB_PLUGIN_PATH (load_plugins).
   std::vector<std::string> plugin_files;
-  for (auto* sc : {run, check, list, describe})
+  for (auto* sc : {run, check, list, describe, validate, reproduce, study})
     sc->add_option("--plugin", plugin_files, "load a plugin library (.so, or a folder of them) first; repeatable; "
                                              "also PDLAB_PLUGIN_PATH (':'-separated)");
 
