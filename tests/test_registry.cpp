@@ -13,6 +13,7 @@
 #include <fmt/core.h>
 #include <nlohmann/json.hpp>
 
+#include "pdlab/study.hpp"
 #include "test_util.hpp"
 
 using namespace pdlab::test;
@@ -78,8 +79,40 @@ TEST_CASE("registry: a two-variant sweep runs end to end: sub-folders, sweep.jso
   REQUIRE(run(fmt::format("run '{}' --out '{}' -j 2 -q --no-plots", study, out.string())) == 0);
   const auto again = nlohmann::json::parse(read_text(out / "sweep.json"));
   for (const auto& row : again["variants"]) CHECK(row["skipped"] == true);
+  // Results of other code are not up to date: a stamp naming another code fingerprint (as after
+  // a rebuild) reruns that variant only.
+  {
+    const fs::path stamp = out / "one_MPa" / "config.resolved.toml";
+    std::string text = read_text(stamp);
+    const size_t at = text.find(", code ");
+    REQUIRE(at != std::string::npos);
+    text.replace(at + 7, 16, std::string(16, '0'));
+    std::ofstream(stamp) << text;
+    REQUIRE(run(fmt::format("run '{}' --out '{}' -j 2 -q --no-plots", study, out.string())) == 0);
+    const auto rebuilt = nlohmann::json::parse(read_text(out / "sweep.json"));
+    CHECK(rebuilt["variants"][0]["skipped"] == false);
+    CHECK(rebuilt["variants"][1]["skipped"] == true);
+  }
   REQUIRE(run(fmt::format("run '{}' --out '{}' -j 2 -q --no-plots --force", study, out.string())) == 0);
   const auto forced = nlohmann::json::parse(read_text(out / "sweep.json"));
   for (const auto& row : forced["variants"]) CHECK(row["skipped"] == false);
   fs::remove_all(out);
+}
+
+TEST_CASE("registry: code_fingerprint changes with any byte of the files and not otherwise") {
+  const fs::path dir = fs::temp_directory_path() / "pdlab_test_fingerprint";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::string bytes(200000, '\0');
+  for (size_t i = 0; i < bytes.size(); ++i) bytes[i] = static_cast<char>(i * 7 % 251);
+  std::ofstream(dir / "a", std::ios::binary) << bytes;
+  std::ofstream(dir / "b", std::ios::binary) << "plugin";
+  const std::string h = pdlab::code_fingerprint({(dir / "a").string(), (dir / "b").string()});
+  CHECK(h.size() == 16);
+  CHECK(pdlab::code_fingerprint({(dir / "a").string(), (dir / "b").string()}) == h);
+  bytes[123456] ^= 1;  // one bit, past the first read block
+  std::ofstream(dir / "a", std::ios::binary) << bytes;
+  CHECK(pdlab::code_fingerprint({(dir / "a").string(), (dir / "b").string()}) != h);
+  CHECK_THROWS_AS(pdlab::code_fingerprint({(dir / "missing").string()}), std::runtime_error);
+  fs::remove_all(dir);
 }

@@ -2,6 +2,7 @@
 // or an unstable variant cannot take the others down, and -j N runs N at once.
 #include "pdlab/study.hpp"
 
+#include <dlfcn.h>
 #include <sys/wait.h>
 
 #include <algorithm>
@@ -21,6 +22,7 @@
 #include "pdlab/config.hpp"
 #include "pdlab/error.hpp"
 #include "pdlab/output.hpp"
+#include "pdlab/plugin_loader.hpp"
 #include "pdlab/toml_reader.hpp"
 
 namespace fs = std::filesystem;
@@ -129,8 +131,36 @@ static std::string shell_quote(const std::string& s) {
   return q + "'";
 }
 
+std::string code_fingerprint(const std::vector<std::string>& files) {
+  uint64_t h = 1469598103934665603ull;  // FNV-1a 64 offset basis (Fowler, Noll, Vo)
+  std::vector<char> buf(1 << 16);
+  for (const auto& f : files) {
+    std::ifstream in(f, std::ios::binary);
+    if (!in) throw std::runtime_error(fmt::format("cannot read {} (for the study's code fingerprint)", f));
+    while (in) {
+      in.read(buf.data(), static_cast<std::streamsize>(buf.size()));
+      for (std::streamsize i = 0; i < in.gcount(); ++i) {
+        h ^= static_cast<unsigned char>(buf[static_cast<size_t>(i)]);
+        h *= 1099511628211ull;  // FNV-1a 64 prime
+      }
+    }
+  }
+  return fmt::format("{:016x}", h);
+}
+
+// The code a variant's results come from: the pdlab binary that runs it, this library and the
+// plugins loaded here (which the runs get through PDLAB_PLUGIN_PATH).
+static std::string study_code(const StudyRunOptions& opt) {
+  std::vector<std::string> files = {opt.exe};
+  Dl_info info{};
+  if (dladdr(reinterpret_cast<void*>(&code_fingerprint), &info) && info.dli_fname) files.push_back(info.dli_fname);
+  for (const auto& p : loaded_plugins()) files.push_back(p.path);
+  return code_fingerprint(files);
+}
+
 int run_study(const StudySpec& s, const StudyRunOptions& opt) {
   fs::create_directories(opt.out_dir);
+  const std::string code = study_code(opt);
   struct Row {
     std::string status = "pending";
     int code = 0;
@@ -146,10 +176,10 @@ int run_study(const StudySpec& s, const StudyRunOptions& opt) {
     for (size_t k; (k = next++) < s.variants.size();) {
       const auto& v = s.variants[k];
       const fs::path dir = fs::path(opt.out_dir) / v.name;
-      // Up to date = the same resolved configuration completed before.
+      // Up to date = the same resolved configuration completed before, by the same code.
       std::ostringstream resolved;
       resolved << load_experiment(s.base, v.overrides).raw;
-      const std::string key = std::string(PDLAB_VERSION) + "\n" + resolved.str();
+      const std::string key = fmt::format("# pdlab {}, code {}\n", PDLAB_VERSION, code) + resolved.str();
       const fs::path stamp = dir / "config.resolved.toml";
       bool fresh = false;
       if (!opt.force && fs::exists(stamp) && fs::exists(dir / "summary.json")) {

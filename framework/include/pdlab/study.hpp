@@ -1,7 +1,7 @@
 // Studies: one file names a base experiment and its variants (each a list of overrides in the
 // --set syntax), or a sweep over one key. `pdlab run` on a study runs every variant into
 // OUT/<variant>/, optionally in parallel, skips variants whose results are up to date (same
-// resolved configuration, completed), and writes OUT/sweep.json and OUT/sweep.csv.
+// resolved configuration, same code, completed), and writes OUT/sweep.json and OUT/sweep.csv.
 //
 //   [study]
 //   name = "single_variants"; title = "..."; base = "rousseau_single.toml" (relative to this file)
@@ -37,5 +37,9 @@ struct StudyRunOptions {
 };
 // Returns the worst exit code of the variants (0 when all completed).
 int run_study(const StudySpec& s, const StudyRunOptions& opt);
+// A fingerprint of the files' bytes (FNV-1a, 64 bit, as 16 hex digits), in order. A study's
+// "up to date" takes that of the pdlab binary, libpdlab and the loaded plugins: a rebuilt code
+// reruns every variant. Throws std::runtime_error when a file cannot be read.
+std::string code_fingerprint(const std::vector<std::string>& files);
 
 }  // namespace pdlab
