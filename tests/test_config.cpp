@@ -937,7 +937,7 @@ TEST_CASE("config: a short run of a 20 x 10 mm plate writes the summary, history
 
   SUBCASE("summary.json: every promised key, and the values known in advance") {
     for (const char* k : {"experiment", "points", "bonds", "steps", "dt", "end_time", "stable_dt", "integrator", "threads",
-                          "wall_time_s", "bond_updates_per_s", "broken_bonds", "status"})
+                          "wall_time_s", "model_time_s", "bond_updates_per_s", "broken_bonds", "status"})
       CHECK_MESSAGE(s.contains(k), k);
     REQUIRE(s.contains("probes"));
     REQUIRE(s["probes"].contains("bottom"));
@@ -957,6 +957,9 @@ TEST_CASE("config: a short run of a 20 x 10 mm plate writes the summary, history
     CHECK(s["stable_dt"].get<double>() > s["dt"].get<double>());
     CHECK(s["threads"].get<int>() == 1);  // OneThread
     CHECK(s["wall_time_s"].get<double>() >= 0);
+    // The model's calls take part of the stepping, never more than all of it.
+    CHECK(s["model_time_s"].get<double>() > 0);
+    CHECK(s["model_time_s"].get<double>() <= s["wall_time_s"].get<double>());
     CHECK(s["bond_updates_per_s"].get<double>() >= 0);
     CHECK(s["broken_bonds"].get<long>() == 0);  // fracture off
     // The probe under the load at the bottom edge: the wave crosses 10 mm at ~5 km/s in ~2 us.

@@ -370,7 +370,7 @@ RunResult run_experiment(const ExperimentConfig& cfg, const RunOptions& opt) {
   size_t snap_next = 0;
   size_t stop_i = 0;  // the stop being integrated to (its sample not yet taken)
   std::string status = "completed", message;
-  double wall_before = 0;  // wall time of the runs before a resume
+  double wall_before = 0, model_before = 0;  // wall time (and model time) of the runs before a resume
   if (ck) {
     const auto& m = ck->meta;
     work = m.at("work").get<double>(), last_power = m.at("last_power").get<double>(), last_t = m.at("last_t").get<double>();
@@ -379,6 +379,7 @@ RunResult run_experiment(const ExperimentConfig& cfg, const RunOptions& opt) {
     good_t = m.at("good_t").get<double>(), good_step = m.at("good_step").get<long>();
     snap_next = m.at("snap_next").get<size_t>(), stop_i = m.at("stop_index").get<size_t>();
     wall_before = m.value("wall_time_s", 0.0);
+    model_before = m.value("model_time_s", 0.0);
     for (size_t i = 0; i < probes.size(); ++i) probes[i].arrival = opt_of(m.at("probe_arrivals").at(i));
     for (size_t c = 0; c < tracks.size(); ++c) track_from_json(m.at("tracks").at(c), tracks[c]);
     if (stop_i >= uniq.size() || snap_next > cfg.output.snapshots.size())
@@ -407,7 +408,7 @@ RunResult run_experiment(const ExperimentConfig& cfg, const RunOptions& opt) {
     m["snapshot_times"] = snap_times;
     m["history"] = hist_text;
     m["wall_time_s"] = wall_before + std::chrono::duration<double>(Clock::now() - t_run0).count();
-    m["model_time_s"] = (ck ? ck->meta.value("model_time_s", 0.0) : 0.0) + S.model_seconds;
+    m["model_time_s"] = model_before + S.model_seconds;
     nlohmann::json pa = nlohmann::json::array(), tj = nlohmann::json::array();
     for (const auto& p : probes) pa.push_back(json_or_null(p.arrival));
     for (const auto& tr : tracks) tj.push_back(track_to_json(tr));
@@ -549,7 +550,7 @@ RunResult run_experiment(const ExperimentConfig& cfg, const RunOptions& opt) {
   s["threads"] = omp_get_max_threads();
   s["setup_time_s"] = setup_s;
   s["wall_time_s"] = wall_before + run_s;
-  s["model_time_s"] = (ck ? ck->meta.value("model_time_s", 0.0) : 0.0) + S.model_seconds;
+  s["model_time_s"] = model_before + S.model_seconds;
   s["rhs_evaluations"] = S.rhs_evaluations;
   s["bond_updates_per_s"] = run_s > 0 ? static_cast<double>(S.rhs_evaluations) * static_cast<double>(S.bonds.size()) / run_s : 0.0;
   json pj = json::object();

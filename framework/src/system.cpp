@@ -252,16 +252,16 @@ void System::add_loads(double t, double* a) const {
 
 void System::break_and_accelerate(double t, const double* u, double* a) {
   const ScopeTimer timer{model_seconds};
+  ++rhs_evaluations;
+  evaluation_without_energy();
   if (!cfg_.model.fracture) {
-    acceleration(t, u, a);
+    rhs_model->acceleration(u, a);
   } else {
-    ++rhs_evaluations;
-    evaluation_without_energy();
     bool tip = false;
     const size_t nb = rhs_model->break_and_accelerate(u, a, near_tip, &tip);
     record_breaks(t, nb, tip);
-    add_loads(t, a);
   }
+  add_loads(t, a);
   if (t == energy_wanted_t_ && u == this->u()) {  // the accepted state at a sample: its energy now
     rhs_model->strain_energy_density(u, energy_W_.data());
     energy_valid_ = true;
