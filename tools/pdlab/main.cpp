@@ -124,6 +124,12 @@ void print_plot(const std::string& out_dir, bool quiet) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // OpenMP threads that spin between parallel regions (libgomp's default) are descheduled when
+  // another job shares the cores, and a 2-thread run then takes 3-6 x as long (docs/performance.md).
+  // pdlab defaults to PASSIVE; OMP_WAIT_POLICY=ACTIVE in the environment keeps spinning. libgomp
+  // reads the variable when it loads, before main, so the default takes one re-execution.
+  if (!std::getenv("OMP_WAIT_POLICY") && setenv("OMP_WAIT_POLICY", "PASSIVE", 1) == 0)
+    execv("/proc/self/exe", argv);  // returns only if it failed: run on with libgomp's default
   register_builtin_plugins();
   CLI::App app{"pdlab: peridynamic simulation of dynamic fracture in functionally graded materials"};
   app.require_subcommand(1);
