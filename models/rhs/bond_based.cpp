@@ -182,8 +182,7 @@ public:
     if (!mixed_) return false;
     const bondk::UnitsFn fn = st.fracture ? (st.W ? kern_.fused_energy : kern_.fused)
                                           : (st.W ? kern_.force_energy : kern_.force);
-    const Drift dr{st.u, st.v, st.a, st.kick0, st.drift};
-    st.broken = run_mixed(fn, st.u, {st.a, st.W, st.v, st.kick1}, st.near_tip->data(), &st.tip_break, &dr, &st.nonfinite);
+    st.broken = run_mixed(fn, st.u, {st.a, st.W, st.v, st.kick1}, st.near_tip->data(), &st.tip_break, &st);
     return true;
   }
 
@@ -219,32 +218,25 @@ public:
   }
 
 private:
-  // Velocity Verlet's opening kick and drift, folded into run_mixed's pass over the points.
-  struct Drift {
-    double* u;
-    double* v;
-    const double* a;
-    double kick, h;
-  };
-
   // One mixed-precision pass over all rows: the float copy of u - u_c, with u_c the displacement
   // of the point nearest the centroid (any common shift leaves eta unchanged; this one keeps the
   // float copy's rounding at the scale of the deformation, not of a rigid drift), then each
-  // thread's contiguous range of work units, of about equal cost. With `dr`, the copy is made of
-  // u after v += kick a, u += h v, done in the same loop (u_c by the same operations), and
-  // *nonfinite tells whether a new u, or a velocity the units kicked, is NaN or Inf.
+  // thread's contiguous range of work units, of about equal cost. With `step` (velocity Verlet,
+  // u = step->u), the copy is made of u after v += kick0 a, u += drift v, done in the same loop
+  // (u_c by the same operations), and step->nonfinite tells whether a new u, or a velocity the
+  // units kicked, is NaN or Inf.
   size_t run_mixed(bondk::UnitsFn fn, const double* u, const bondk::Out& o, const uint8_t* near_tip, bool* tip_break,
-                   const Drift* dr = nullptr, bool* nonfinite = nullptr) const {
+                   VerletStep* step = nullptr) const {
     prepare();
     R_.near_tip = near_tip;
     const long n = static_cast<long>(P_->n);
     float* ux = ux_.data();
     float* uy = uy_.data();
     double cx = 0, cy = 0;
-    if (n > 0 && dr) {
+    if (n > 0 && step) {
       const size_t c = centre_;
-      cx = dr->u[2 * c] + dr->h * (dr->v[2 * c] + dr->kick * dr->a[2 * c]);
-      cy = dr->u[2 * c + 1] + dr->h * (dr->v[2 * c + 1] + dr->kick * dr->a[2 * c + 1]);
+      cx = step->u[2 * c] + step->drift * (step->v[2 * c] + step->kick0 * step->a[2 * c]);
+      cy = step->u[2 * c + 1] + step->drift * (step->v[2 * c + 1] + step->kick0 * step->a[2 * c + 1]);
     } else if (n > 0) {
       cx = u[2 * centre_], cy = u[2 * centre_ + 1];
     }
@@ -253,9 +245,9 @@ private:
     uint32_t bad = 0;
 #pragma omp parallel reduction(+ : count) reduction(| : tip, bad)
     {
-      if (dr) {
+      if (step) {
         const long nt = omp_get_num_threads(), t = omp_get_thread_num();
-        bad |= kern_.drift(dr->u, dr->v, dr->a, dr->kick, dr->h, cx, cy, ux, uy, n * t / nt, n * (t + 1) / nt);
+        bad |= kern_.drift(step->u, step->v, step->a, step->kick0, step->drift, cx, cy, ux, uy, n * t / nt, n * (t + 1) / nt);
 #pragma omp barrier
       } else {
 #pragma omp for schedule(static)
@@ -276,7 +268,7 @@ private:
       bad |= tl.bad;
     }
     if (tip_break) *tip_break = tip != 0;
-    if (nonfinite) *nonfinite = bad != 0;
+    if (step) step->nonfinite = bad != 0;
     return count;
   }
 
