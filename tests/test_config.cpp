@@ -753,8 +753,8 @@ TEST_CASE("config: --set overrides any key (apply_override, load_experiment_text
   SUBCASE("an array element") {
     const ExperimentConfig c = load_experiment_text(kBase, "t.toml", {"load[0].traction=[0.0,-2e6]"});
     REQUIRE(c.loads.size() == 1);
-    CHECK(c.loads[0].traction[0] == 0.0);
-    CHECK(c.loads[0].traction[1] == -2e6);
+    CHECK(c.loads[0].params.reals("traction")[0] == 0.0);
+    CHECK(c.loads[0].params.reals("traction")[1] == -2e6);
     const ExperimentConfig d = load_experiment_text(kBase, "t.toml", {"output.snapshots[0]=1e-6"});
     CHECK(d.output.snapshots == std::vector<double>{1e-6});
   }
@@ -969,7 +969,7 @@ const SmallRun& small_run() {
     const ExperimentConfig cfg = load_experiment(std::string(PDLAB_TEST_DATA) + "/small_plate.toml");
     REQUIRE_FALSE(cfg.model.fracture);
     REQUIRE(cfg.loads.size() == 1);
-    REQUIRE(cfg.loads[0].history.points.empty());  // a constant load
+    REQUIRE(cfg.loads[0].params.pairs("history").empty());  // a constant load
     SmallRun r;
     r.opt.out_dir = (dir / "small").string();
     r.opt.quiet = true;

@@ -34,6 +34,25 @@ double History::factor(double t) const {
   return points.back()[1];
 }
 
+double History::integral(double t) const {
+  if (points.empty()) return t;
+  double sum = 0, t0 = 0, f0 = points.front()[1];
+  for (const auto& p : points) {  // constant before the first point, linear between, constant after
+    const double t1 = std::min(p[0], t);
+    if (t1 > t0) sum += 0.5 * (f0 + factor(t1)) * (t1 - t0), t0 = t1, f0 = factor(t1);
+    if (p[0] >= t) return sum;
+    t0 = std::max(t0, p[0]), f0 = p[1];
+  }
+  return sum + (t > t0 ? f0 * (t - t0) : 0.0);
+}
+
+std::vector<double> History::corners() const {
+  std::vector<double> out;
+  for (const auto& p : points)
+    if (p[0] > 0) out.push_back(p[0]);
+  return out;
+}
+
 double History::rate(double t) const {
   if (points.size() < 2) return 0.0;
   for (size_t k = 1; k < points.size(); ++k) {
@@ -127,15 +146,19 @@ static const PluginInfo<Base>& plugin(Section& s, const std::string& key, const 
 }
 
 // A plugin's parameters: the table [<section>.<name>] inside the section that chose it, the
-// section param_section() names for its family (`pdlab describe` prints the same).
+// section param_section() names for its family (`pdlab describe` prints the same), checked by
+// the plugin's own check against the configuration read so far, where it has one.
 template <class Base>
-static ParamValues plugin_params(Section& parent, const std::string& key, const std::string& name) {
+static ParamValues plugin_params(Section& parent, const std::string& key, const std::string& name,
+                                 const ExperimentConfig& c) {
   if (parent.path() != param_section(static_cast<Base*>(nullptr)))
     throw std::logic_error(fmt::format("{} plugins are read from [{}], not [{}]", family_name(static_cast<Base*>(nullptr)),
                                        param_section(static_cast<Base*>(nullptr)), parent.path()));
   const auto& info = plugin<Base>(parent, key, name);
   Section table = parent.sub(name);
-  return read_params(table, info.params);
+  ParamValues v = read_params(table, info.params);
+  if (info.check) info.check(v, c, table);
+  return v;
 }
 
 // ---------------------------------------------------------------- sections
@@ -148,23 +171,6 @@ static PropsSpec read_props(Section& s) {
   if (p.G0 && p.K_IC) s.fail("K_IC", "conflicts with G0: give one of G0 or K_IC");
   if (!p.G0 && !p.K_IC) s.fail("G0", "missing: give one of G0 (J/m^2) or K_IC (Pa*sqrt(m))");
   return p;
-}
-
-static History read_history(Section& s, const std::string& key) {
-  History h;
-  if (!s.has(key)) {
-    s.allow(key);
-    return h;
-  }
-  for (const auto& p : s.pairs(key)) h.points.push_back({p[0], p[1]});
-  if (h.points.empty()) s.fail(key, "expected at least one [t, factor] pair");
-  for (size_t k = 0; k < h.points.size(); ++k) {
-    if (h.points[k][0] < 0) s.fail(key, fmt::format("expected times >= 0 s, got {}", h.points[k][0]));
-    if (k > 0 && !(h.points[k][0] > h.points[k - 1][0]))
-      s.fail(key, fmt::format("expected strictly increasing times, got {} after {}", h.points[k][0],
-                              h.points[k - 1][0]));
-  }
-  return h;
 }
 
 static Box read_box(Section& s, const std::string& key, const ExperimentConfig& c) {
@@ -261,7 +267,7 @@ static void read_discretization(Section& top, ExperimentConfig& c) {
 static void read_material(Section& top, ExperimentConfig& c) {
   Section s = top.sub("material", true);
   c.material.gradient = s.string("gradient");
-  c.material.params = plugin_params<GradientLaw>(s, "gradient", c.material.gradient);
+  c.material.params = plugin_params<GradientLaw>(s, "gradient", c.material.gradient, c);
   if (c.material.gradient == "homogeneous") {
     c.material.from = c.material.to = read_props(s);
     s.allow("axis");
@@ -289,13 +295,13 @@ static void read_material(Section& top, ExperimentConfig& c) {
 static void read_model(Section& top, ExperimentConfig& c) {
   Section s = top.sub("model");
   c.model.rhs = s.string("rhs", "bond_based");
-  c.model.rhs_params = plugin_params<RightHandSide>(s, "rhs", c.model.rhs);
+  c.model.rhs_params = plugin_params<RightHandSide>(s, "rhs", c.model.rhs, c);
   c.model.micromodulus = s.string("micromodulus", "conical");
-  c.model.micromodulus_params = plugin_params<MicromodulusKernel>(s, "micromodulus", c.model.micromodulus);
+  c.model.micromodulus_params = plugin_params<MicromodulusKernel>(s, "micromodulus", c.model.micromodulus, c);
   c.model.bond = s.string("bond", "composite_weighted");
-  c.model.bond_params = plugin_params<BondRule>(s, "bond", c.model.bond);
+  c.model.bond_params = plugin_params<BondRule>(s, "bond", c.model.bond, c);
   c.model.failure = s.string("failure", "critical_stretch");
-  c.model.failure_params = plugin_params<BondFailure>(s, "failure", c.model.failure);
+  c.model.failure_params = plugin_params<BondFailure>(s, "failure", c.model.failure, c);
   c.model.fracture = s.boolean("fracture", true);
   s.finish();
 }
@@ -319,53 +325,41 @@ static void read_cracks(Section& top, ExperimentConfig& c) {
   }
 }
 
-static void read_traction(Section& s, LoadSpec& l, const ExperimentConfig& c) {
-  l.edge = s.choice("edge", {"top", "bottom", "left", "right"});
-  const double edge_len = (l.edge == "top" || l.edge == "bottom") ? c.geometry.length : c.geometry.width;
-  if (s.has("span")) {
-    auto sp = s.vec("span", 2);
-    const double tol = 1e-9 * edge_len;
-    if (!(sp[1] > sp[0]) || sp[0] < -tol || sp[1] > edge_len + tol)
-      s.fail("span", fmt::format("expected [a, b] with 0 <= a < b <= {} m (along the {} edge), got [{}, {}]",
-                                 edge_len, l.edge, sp[0], sp[1]));
-    l.span = std::array<double, 2>{sp[0], sp[1]};
-    l.select_line = s.line_of("span");
-  } else {
-    s.allow("span");
-    l.select_line = l.line;
-  }
-  auto t = s.vec("traction", 2);
-  l.traction = {t[0], t[1]};
-  for (const char* k : {"box", "velocity"})
-    if (s.has(k)) s.fail(k, "belongs to kind = \"velocity\", not \"traction\"");
-}
-
+// [[load]] tables: `kind` names a load plugin, the table's other keys are its parameters. A key
+// another kind takes is named as such (a traction's `box` is a velocity load's key).
 static void read_loads(Section& top, ExperimentConfig& c) {
+  const auto& reg = Registry<Load>::instance();
   for (auto& s : top.array_of_tables("load")) {
     LoadSpec l;
     l.line = s.line();
-    l.kind = s.choice("kind", {"traction", "velocity"});
-    if (l.kind == "traction") {
-      read_traction(s, l, c);
-    } else {
-      l.box = read_box(s, "box", c);
-      l.select_line = s.line_of("box");
-      auto v = s.vec("velocity", 2);
-      l.velocity = {v[0], v[1]};
-      for (const char* k : {"edge", "span", "traction"})
-        if (s.has(k)) s.fail(k, "belongs to kind = \"traction\", not \"velocity\"");
+    l.kind = s.string("kind");
+    const auto& info = plugin<Load>(s, "kind", l.kind);
+    const auto takes = [](const PluginInfo<Load>& i, const std::string& k) {
+      return std::any_of(i.params.begin(), i.params.end(), [&](const ParamSpec& p) { return p.name == k; });
+    };
+    for (const auto& k : s.keys()) {
+      if (k == "kind" || takes(info, k)) continue;
+      std::vector<std::string> kinds;  // the kinds that take k (only the one named k, if there is one)
+      for (const auto& [other, oi] : reg.entries())
+        if (takes(oi, k)) kinds.push_back("\"" + other + "\"");
+      if (reg.contains(k) && takes(*reg.find(k), k)) kinds = {"\"" + k + "\""};
+      if (!kinds.empty())
+        s.fail(k, fmt::format("belongs to kind = {}{}, not \"{}\"", kinds[0],
+                              kinds.size() > 1 ? fmt::format(" (or {})", fmt::join(kinds.begin() + 1, kinds.end(), ", ")) : "",
+                              l.kind));
     }
-    for (const char* k : {"edge", "span", "traction", "box", "velocity"}) s.allow(k);
-    l.history = read_history(s, "history");
-    s.finish();
-    c.loads.push_back(l);
+    for (const auto& p : info.params)
+      if (s.has(p.name)) l.lines[p.name] = s.line_of(p.name);
+    l.params = read_params(s, info.params);
+    if (info.check) info.check(l.params, c, s);
+    c.loads.push_back(std::move(l));
   }
 }
 
 static void read_time(Section& top, ExperimentConfig& c) {
   Section s = top.sub("time", true);
   c.time.integrator = s.string("integrator", "velocity_verlet");
-  c.time.params = plugin_params<Integrator>(s, "integrator", c.time.integrator);
+  c.time.params = plugin_params<Integrator>(s, "integrator", c.time.integrator, c);
   c.time.end = s.positive("end", std::nullopt, "a positive end time in s");
   c.time.dt = s.opt_positive("dt", "a positive time step in s");
   c.time.dt_line = s.line_of("dt");

@@ -31,6 +31,7 @@ template class Registry<MicromodulusKernel>;
 template class Registry<GradientLaw>;
 template class Registry<BondRule>;
 template class Registry<BondFailure>;
+template class Registry<Load>;
 template class Registry<RightHandSide>;
 template class Registry<Integrator>;
 

@@ -48,11 +48,12 @@ std::vector<std::unique_ptr<Observer>> make_observers(const ExperimentConfig&, c
 
 namespace {
 
-// Every stop time after t = 0 (stops.hpp), with what is taken there.
-std::vector<Stop> plan_stops(const ExperimentConfig& cfg, double dt) {
+// Every stop time after t = 0 (stops.hpp), with what is taken there (the motion loads' corners:
+// nothing, the step only lands there).
+std::vector<Stop> plan_stops(const ExperimentConfig& cfg, double dt, const std::vector<double>& breakpoints) {
   const double end = cfg.time.end, hi = cfg.output.history_interval;
   std::vector<Stop> stops;
-  for (double t : stop_times(cfg, dt)) {
+  for (double t : stop_times(cfg, dt, breakpoints)) {
     if (t <= 0) continue;
     Stop s{t, std::abs(std::remainder(t, hi)) <= 1e-9 * dt || t == end, false};
     for (double q : cfg.output.snapshots) s.snapshot |= std::abs(q - t) <= 1e-9 * dt;
@@ -74,7 +75,7 @@ public:
     ctx_ = std::make_unique<RunContext>(cfg, opt, *sys_, *integ_);
     RunContext& c = *ctx_;
     c.dt = dt_, c.stable_dt = stable_, c.fault_cause = fault_cause();
-    c.stops = plan_stops(cfg, dt_);
+    c.stops = plan_stops(cfg, dt_, sys_->load_breakpoints());
     c.source_file = ck_ ? ck_->meta.value("source_file", cfg.file) : cfg.file;
     c.resumed = ck_.has_value(), c.resumed_from = ck_path_;
     c.result = &result_;
@@ -106,6 +107,7 @@ public:
     run_s_ = std::chrono::duration<double>(Clock::now() - c.t_run0).count();
     for (Observer* o : c.observers) o->finish(c, end);
     S.after_step = nullptr;
+    if (opt_.on_finish) opt_.on_finish(S);
     result_.exit_code = end.exit_code;
     result_.summary = summary(end);
     if (c.writes_files()) write_file_atomic((fs::path(opt_.out_dir) / "summary.json").string(), result_.summary.dump(2) + "\n");

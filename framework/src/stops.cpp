@@ -6,13 +6,14 @@
 
 namespace pdlab {
 
-std::vector<double> stop_times(const ExperimentConfig& cfg, double dt) {
+std::vector<double> stop_times(const ExperimentConfig& cfg, double dt, const std::vector<double>& extra) {
   const double end = cfg.time.end;
   std::vector<double> stops;
   const double hi = cfg.output.history_interval;
   for (long k = 1; k * hi < end * (1 - 1e-12); ++k) stops.push_back(k * hi);
   for (double t : cfg.output.snapshots) stops.push_back(t);
   stops.push_back(end);
+  stops.insert(stops.end(), extra.begin(), extra.end());
   std::sort(stops.begin(), stops.end());
   std::vector<double> uniq;
   for (double t : stops)

@@ -199,53 +199,44 @@ void System::bonds_changed() {
   energy_valid_ = false;
 }
 
+// Each [[load]]'s plugin selects its points. Two motion loads may not prescribe the same
+// component of one point.
 void System::build_loads() {
-  const Points& P = points;
-  const auto& g = cfg_.geometry;
-  const double dx = P.dx;
-  const double tol = 1e-9 * std::max(P.nx * dx, P.ny * dx);
+  std::vector<uint8_t> held(points.n, 0);
   for (size_t l = 0; l < cfg_.loads.size(); ++l) {
-    const LoadSpec& s = cfg_.loads[l];
+    const LoadSpec& spec = cfg_.loads[l];
+    LoadSlot slot;
+    slot.load = make_plugin<Load>(spec.kind, spec.params, cfg_.file);
     const std::string key = fmt::format("load[{}]", l);
-    if (s.kind == "traction") {
-      TractionLoad t;
-      t.history = s.history;
-      const bool horiz = s.edge == "top" || s.edge == "bottom";
-      const double edge_len = horiz ? g.length : g.width;
-      const double a = s.span ? (*s.span)[0] : 0.0, b = s.span ? (*s.span)[1] : edge_len;
-      for (size_t i = 0; i < P.n; ++i) {
-        const int ii = static_cast<int>(i % P.nx), jj = static_cast<int>(i / P.nx);
-        const bool outer = (s.edge == "top" && jj == P.ny - 1) || (s.edge == "bottom" && jj == 0) ||
-                           (s.edge == "left" && ii == 0) || (s.edge == "right" && ii == P.nx - 1);
-        const double along = horiz ? P.x[i] : P.y[i];
-        if (outer && along >= a - tol && along <= b + tol) t.idx.push_back(static_cast<uint32_t>(i));
+    slot.idx = slot.load->select({points, cfg_, spec, key});
+    slot.prescribed = slot.load->prescribed();
+    if (slot.prescribed) {
+      slot.reaction.assign(2 * slot.idx.size(), 0.0);
+      for (uint32_t i : slot.idx) {
+        if (held[i] & slot.prescribed)
+          throw InputError(cfg_.file, spec.line, key,
+                           fmt::format("prescribes the motion of the point at ({:.6g}, {:.6g}) m that an earlier load "
+                                       "prescribes too: give each point's component one motion load",
+                                       points.x[i], points.y[i]));
+        held[i] |= slot.prescribed;
       }
-      if (t.idx.empty())
-        throw InputError(cfg_.file, s.select_line, key + ".span",
-                         fmt::format("the load selects no points: no cell centre of the {} edge lies in [{}, {}] m "
-                                     "(spacing {} m)", s.edge, a, b, dx));
-      // Total force = traction x segment length x thickness, shared equally by the outer layer.
-      const double per_volume = (b - a) * g.thickness / (static_cast<double>(t.idx.size()) * P.vol[t.idx[0]]);
-      t.bx = s.traction[0] * per_volume;
-      t.by = s.traction[1] * per_volume;
-      tractions.push_back(std::move(t));
-    } else {
-      VelocityLoad v;
-      v.history = s.history;
-      v.vx = s.velocity[0], v.vy = s.velocity[1];
-      for (size_t i = 0; i < P.n; ++i)
-        if (s.box.contains(P.x[i], P.y[i])) v.idx.push_back(static_cast<uint32_t>(i));
-      if (v.idx.empty())
-        throw InputError(cfg_.file, s.select_line, key + ".box",
-                         fmt::format("the load selects no points: no cell centre lies in the box (spacing {} m)", dx));
-      velocities.push_back(std::move(v));
     }
+    load_points_.insert(load_points_.end(), slot.idx.begin(), slot.idx.end());
+    loads.push_back(std::move(slot));
   }
-  for (const auto& L : tractions) load_points_.insert(load_points_.end(), L.idx.begin(), L.idx.end());
-  for (const auto& V : velocities) load_points_.insert(load_points_.end(), V.idx.begin(), V.idx.end());
   std::sort(load_points_.begin(), load_points_.end());
   load_points_.erase(std::unique(load_points_.begin(), load_points_.end()), load_points_.end());
   v_half_.resize(2 * load_points_.size());
+}
+
+std::vector<double> System::load_breakpoints() const {
+  std::vector<double> t;
+  for (const auto& L : loads)
+    if (L.prescribed)
+      for (double b : L.load->breakpoints())
+        if (b > 0 && b < cfg_.time.end) t.push_back(b);
+  std::sort(t.begin(), t.end());
+  return t;
 }
 
 double System::stable_dt() const {
@@ -285,31 +276,67 @@ void System::acceleration(double t, const double* u, double* a) {
 }
 
 void System::apply_initial_velocity(double t0, double* v) const {
-  for (const auto& V : velocities) {
-    const double f = V.history.factor(t0);
-    for (uint32_t i : V.idx) {
-      v[2 * i] = V.vx * f;
-      v[2 * i + 1] = V.vy * f;
+  for (const auto& L : loads) {
+    if (const auto v0 = L.load->initial_velocity())
+      for (uint32_t i : L.idx) v[2 * i] = (*v0)[0], v[2 * i + 1] = (*v0)[1];
+    if (!L.prescribed) continue;
+    const Load::Action act = L.load->at(t0);
+    for (uint32_t i : L.idx)
+      for (int c = 0; c < 2; ++c)
+        if (L.prescribed >> c & 1) v[2 * i + c] = act.v[c];
+  }
+}
+
+// Force loads add their body force; then motion loads set a = the prescribed acceleration on
+// their components and keep the reaction that takes: m (a_prescribed - a_without_it).
+void System::add_loads(double t, double* a) {
+  for (const auto& L : loads) {
+    if (L.prescribed) continue;
+    const Load::Action act = L.load->at(t);
+    if (act.force[0] == 0 && act.force[1] == 0) continue;
+    for (uint32_t i : L.idx) {
+      const double inv = act.factor / points.rho[i];
+      a[2 * i] += act.force[0] * inv;
+      a[2 * i + 1] += act.force[1] * inv;
+    }
+  }
+  for (auto& L : loads) {
+    if (!L.prescribed) continue;
+    const Load::Action act = L.load->at(t);
+    for (size_t q = 0; q < L.idx.size(); ++q) {
+      const uint32_t i = L.idx[q];
+      const double m = points.rho[i] * points.vol[i];
+      for (int c = 0; c < 2; ++c) {
+        if (!(L.prescribed >> c & 1)) continue;
+        L.reaction[2 * q + c] = m * (act.a[c] - a[2 * i + c]);
+        a[2 * i + c] = act.a[c];
+      }
     }
   }
 }
 
-void System::add_loads(double t, double* a) const {
-  for (const auto& L : tractions) {
-    const double f = L.history.factor(t);
+void System::enforce_motion(double t) {
+  double* uu = u();
+  double* vv = v();
+  for (const auto& L : loads) {
+    if (!L.prescribed) continue;
+    const Load::Action act = L.load->at(t);
     for (uint32_t i : L.idx) {
-      const double inv = f / points.rho[i];
-      a[2 * i] += L.bx * inv;
-      a[2 * i + 1] += L.by * inv;
+      const double m = points.rho[i] * points.vol[i];
+      for (int c = 0; c < 2; ++c) {
+        if (!(L.prescribed >> c & 1)) continue;
+        const size_t k = 2 * i + c;
+        impulse_work_ += 0.5 * m * (act.v[c] * act.v[c] - vv[k] * vv[k]);
+        uu[k] = act.u[c];
+        vv[k] = act.v[c];
+      }
     }
   }
-  for (const auto& V : velocities) {
-    const double r = V.history.rate(t);
-    for (uint32_t i : V.idx) {
-      a[2 * i] = V.vx * r;
-      a[2 * i + 1] = V.vy * r;
-    }
-  }
+}
+
+void System::step_accepted(long step, double t) {
+  enforce_motion(t);
+  if (after_step) after_step(step, t, u(), v());
 }
 
 void System::break_and_accelerate(double t, const double* u, double* a) {
@@ -425,9 +452,14 @@ double System::strain_energy() const {
 
 double System::load_power(double t, const double* vv) const {
   double p = 0;
-  for (const auto& L : tractions) {
-    const double f = L.history.factor(t);
-    for (uint32_t i : L.idx) p += f * points.vol[i] * (L.bx * vv[2 * i] + L.by * vv[2 * i + 1]);
+  for (const auto& L : loads) {
+    if (L.prescribed) {
+      for (size_t q = 0; q < L.idx.size(); ++q)
+        for (int c = 0; c < 2; ++c) p += L.reaction[2 * q + c] * vv[2 * L.idx[q] + c];
+      continue;
+    }
+    const Load::Action act = L.load->at(t);
+    for (uint32_t i : L.idx) p += act.factor * points.vol[i] * (act.force[0] * vv[2 * i] + act.force[1] * vv[2 * i + 1]);
   }
   return p;
 }

@@ -58,22 +58,33 @@ const toml::node* Section::get(const std::string& key, bool required) {
     if (!table_ && !path_.empty())
       throw InputError(file_, line_, key_path(key),
                        fmt::format("missing (section [{}] is required)", path_));
-    // A required key is missing: a key not (yet) read that is one typo away is most likely it
-    // (`lenght` for `length`): report that key, at its line, as finish() would. Stricter than
-    // suggest() (at most a third of the letters, at least one) so that valid keys read later
-    // (G0 next to a missing E) are never taken for typos.
-    if (table_)
-      for (const auto& [k, node] : *table_) {
-        const std::string other(k.str());
-        if (std::find(known_.begin(), known_.end(), other) != known_.end()) continue;
-        if (edit_distance(other, key) > std::max<size_t>(1, key.size() / 3)) continue;
-        throw InputError(file_, node_line(node), key_path(other),
-                         origin(node, fmt::format("{} (did you mean '{}'?)",
-                                                  path_.empty() ? "unknown section or key" : "unknown key", key)));
-      }
+    throw_typo_of(key);
     fail(key, path_.empty() ? fmt::format("missing required section [{}]", key) : "missing required key");
   }
   return n;
+}
+
+// A required key is missing: a key not (yet) read that is one typo away is most likely it
+// (`lenght` for `length`): report that key, at its line, as finish() would. Stricter than
+// suggest() (at most a third of the letters, at least one) so that valid keys read later
+// (G0 next to a missing E) are never taken for typos.
+void Section::throw_typo_of(const std::string& key) const {
+  if (!table_) return;
+  for (const auto& [k, node] : *table_) {
+    const std::string other(k.str());
+    if (std::find(known_.begin(), known_.end(), other) != known_.end()) continue;
+    if (edit_distance(other, key) > std::max<size_t>(1, key.size() / 3)) continue;
+    throw InputError(file_, node_line(node), key_path(other),
+                     origin(node, fmt::format("{} (did you mean '{}'?)",
+                                              path_.empty() ? "unknown section or key" : "unknown key", key)));
+  }
+}
+
+void Section::require(const std::string& key, const std::string& what) {
+  if (has(key)) return;
+  if (std::find(known_.begin(), known_.end(), key) == known_.end()) known_.push_back(key);
+  throw_typo_of(key);
+  fail(key, what);
 }
 
 double Section::real(const std::string& key, std::optional<double> def) {
@@ -217,6 +228,13 @@ std::vector<Section> Section::array_of_tables(const std::string& key) {
     if (!t) fail(key, fmt::format("expected an array of tables ([[{}]])", key));
     out.emplace_back(t, fmt::format("{}[{}]", key_path(key), i++), file_);
   }
+  return out;
+}
+
+std::vector<std::string> Section::keys() const {
+  std::vector<std::string> out;
+  if (table_)
+    for (const auto& [k, node] : *table_) out.emplace_back(k.str());
   return out;
 }
 

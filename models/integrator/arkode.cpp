@@ -248,7 +248,7 @@ private:
       self->t_ = t;
       ++self->steps_;
       S.break_bonds(t, S.u());
-      if (S.after_step) S.after_step(self->steps_, t, S.u(), S.v());
+      S.step_accepted(self->steps_, t);
       return 0;
     } catch (...) {
       self->pending_ = std::current_exception();

@@ -51,7 +51,7 @@ int check_experiment(const CheckArgs& a) {
   System S(cfg);
   const double stable = S.stable_dt();
   const double dt = cfg.time.dt ? *cfg.time.dt : *cfg.time.safety * stable;
-  const long steps = fixed_step_count(stop_times(cfg, dt), dt);
+  const long steps = fixed_step_count(stop_times(cfg, dt, S.load_breakpoints()), dt);
   std::cout << "# resolved configuration of " << a.file << "\n" << to_toml(cfg.raw) << "\n";
   fmt::print("points:          {} ({} x {}, grid covers {:.6g} x {:.6g} m)\n", S.n(), S.points.nx, S.points.ny,
              S.points.nx * S.points.dx, S.points.ny * S.points.dx);

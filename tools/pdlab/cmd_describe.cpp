@@ -43,7 +43,7 @@ bool describe_in(const std::string& name) {
     fmt::print("  parameters: none\n");
     return true;
   }
-  fmt::print("  parameters (in the table [{}.{}]):\n", param_section(family), info->name);
+  fmt::print("  parameters (in the table {}):\n", param_table<Base>(info->name));
   for (const auto& p : info->params) print_param(p);
   return true;
 }

@@ -2,6 +2,7 @@
 // `pdlab check`. docs/experiment-format.md documents every key with its unit and default.
 #pragma once
 #include <array>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -20,7 +21,9 @@ struct Box {
 struct History {
   std::vector<std::array<double, 2>> points;  // (t, factor); empty = constant 1
   double factor(double t) const;
-  double rate(double t) const;  // d factor / dt (right derivative)
+  double rate(double t) const;      // d factor / dt (right derivative)
+  double integral(double t) const;  // int_0^t factor dt' [s]
+  std::vector<double> corners() const;  // the times of its points after t = 0
 };
 
 struct PropsSpec {
@@ -33,16 +36,17 @@ struct CrackSpec {
   int line = 0;
 };
 
+// A [[load]] table: its kind (a load plugin, plugins.hpp) and that plugin's parameters, the
+// table's other keys.
 struct LoadSpec {
-  std::string kind;  // "traction" | "velocity"
-  std::string edge;  // traction
-  std::optional<std::array<double, 2>> span;
-  std::array<double, 2> traction{};  // [Pa]
-  Box box;                           // velocity
-  std::array<double, 2> velocity{};  // [m/s]
-  History history;
-  int line = 0;
-  int select_line = 0;  // line of span (or box): System names it when the load selects no points
+  std::string kind;
+  ParamValues params;
+  int line = 0;                        // the [[load]] table's line
+  std::map<std::string, int> lines;    // the line of each key given
+  int line_of(const std::string& key) const {
+    const auto it = lines.find(key);
+    return it == lines.end() ? line : it->second;
+  }
 };
 
 struct ProbeSpec {

@@ -62,7 +62,7 @@ struct FixedStepGrid {
 };
 
 // A fixed-step integrator writes start() and step(); the base advances the grid to each stop
-// time, counts the steps, calls System::after_step after each, and checkpoints the grid and the
+// time, counts the steps, calls System::step_accepted after each, and checkpoints the grid and the
 // arrays held() names, so that a resumed run continues bit for bit.
 class FixedStepIntegrator : public Integrator {
 public:
@@ -79,7 +79,7 @@ public:
       step(grid_.t, t1);
       grid_.advance(t1);
       ++steps_;
-      if (S.after_step) S.after_step(steps_, grid_.t, S.u(), S.v());
+      S.step_accepted(steps_, grid_.t);
     }
   }
   double time() const override { return grid_.t; }

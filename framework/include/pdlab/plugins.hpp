@@ -1,7 +1,9 @@
 // The plugin interfaces. Each family has one small virtual hook, called at set-up only: plugins
 // fill plain arrays, and the step loop never calls a plugin per bond.
 #pragma once
+#include <array>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -56,6 +58,39 @@ public:
 };
 
 class MaterialField;
+struct ExperimentConfig;
+struct LoadSpec;
+
+// A load or boundary condition ([[load]] kind = "<name>"; its other keys are the plugin's
+// parameters). It selects its points at set-up and says, for any time t, what it does to them:
+// a force load adds a body force density; a motion load prescribes components of the motion
+// (u, v and a follow a path; the System sets them) and the reaction that holds the points on
+// that path does work, which the run counts. Called per evaluation, never per point.
+class Load {
+public:
+  virtual ~Load() = default;
+  struct SetupContext {
+    const Points& points;
+    const ExperimentConfig& cfg;
+    const LoadSpec& spec;  // the [[load]] table: file lines of its keys, for error messages
+    std::string key;       // "load[2]"
+  };
+  // The points it acts on; throws InputError (naming the key that selects) when there are none.
+  virtual std::vector<uint32_t> select(const SetupContext& ctx) = 0;
+  struct Action {
+    std::array<double, 2> force{};  // body force density on each point [N/m^3] is force x factor
+    double factor = 1;
+    std::array<double, 2> u{}, v{}, a{};  // the prescribed motion of the components in prescribed()
+  };
+  virtual Action at(double t) const = 0;
+  // Bit c set: component c (0 = x, 1 = y) of the points' motion is prescribed.
+  virtual uint8_t prescribed() const { return 0; }
+  // Times in (0, end) where the prescribed velocity changes slope or jumps (the history's
+  // corners): the run lands a step on each, so that no step straddles one.
+  virtual std::vector<double> breakpoints() const { return {}; }
+  // The velocity the points start with at t = 0 (and are then free), if any.
+  virtual std::optional<std::array<double, 2>> initial_velocity() const { return std::nullopt; }
+};
 
 // A PD right-hand side: internal-force accelerations for given displacements, bond breaking as a
 // separate post-step operation, and the energy density it implies.

@@ -14,6 +14,9 @@
 
 namespace pdlab {
 
+class Section;
+struct ExperimentConfig;
+
 template <class Base>
 struct PluginInfo {
   std::string name;
@@ -21,6 +24,10 @@ struct PluginInfo {
   std::string citation;  // the paper or source it implements
   std::vector<ParamSpec> params;
   std::function<std::unique_ptr<Base>(const ParamValues&)> make;
+  // Optional: checks the parameters against the rest of the experiment when the file is read
+  // (e.g. a load's box inside the plate), failing through the section (a one-line InputError
+  // naming the file, line and key). The configuration is complete up to the plugin's section.
+  std::function<void(const ParamValues&, const ExperimentConfig&, Section&)> check = nullptr;
 };
 
 template <class Base>
@@ -54,6 +61,7 @@ class MicromodulusKernel;
 class GradientLaw;
 class BondRule;
 class BondFailure;
+class Load;
 class RightHandSide;
 class Integrator;
 
@@ -61,6 +69,7 @@ inline constexpr const char* family_name(const MicromodulusKernel*) { return "mi
 inline constexpr const char* family_name(const GradientLaw*) { return "gradient"; }
 inline constexpr const char* family_name(const BondRule*) { return "bond"; }
 inline constexpr const char* family_name(const BondFailure*) { return "failure"; }
+inline constexpr const char* family_name(const Load*) { return "load"; }
 inline constexpr const char* family_name(const RightHandSide*) { return "rhs"; }
 inline constexpr const char* family_name(const Integrator*) { return "integrator"; }
 
@@ -73,6 +82,14 @@ inline constexpr const char* param_section(const BondRule*) { return "model"; }
 inline constexpr const char* param_section(const BondFailure*) { return "model"; }
 inline constexpr const char* param_section(const RightHandSide*) { return "model"; }
 inline constexpr const char* param_section(const Integrator*) { return "time"; }
+inline constexpr const char* param_section(const Load*) { return "load"; }
+// Where a plugin's parameters are written, as `pdlab describe` names it: the table
+// [<section>.<name>], or for a load the [[load]] table itself, with kind = "<name>".
+template <class Base>
+std::string param_table(const std::string& name) {
+  const std::string section = param_section(static_cast<Base*>(nullptr));
+  return section == "load" ? "[[load]] with kind = \"" + name + "\"" : "[" + section + "." + name + "]";
+}
 
 // Calls f.template operator()<Base>() for every plugin family, in the order `pdlab list` shows
 // them: the one place that enumerates the families.
@@ -82,6 +99,7 @@ void for_each_family(F&& f) {
   f.template operator()<GradientLaw>();
   f.template operator()<BondRule>();
   f.template operator()<BondFailure>();
+  f.template operator()<Load>();
   f.template operator()<RightHandSide>();
   f.template operator()<Integrator>();
 }

@@ -13,6 +13,8 @@
 
 namespace pdlab {
 
+class System;
+
 // Where a run stands, for progress reports.
 struct Progress {
   double t = 0, end = 0;  // simulated time and end time [s]
@@ -38,6 +40,9 @@ struct RunOptions {
   std::function<void(const Progress&)> progress;
   // Polled after every step; true stops the run cleanly, as SIGINT does.
   std::function<bool()> stop_requested;
+  // Called with the System as the run ended, before the summary (tests and diagnostics: the
+  // bonds' state, the model's arrays).
+  std::function<void(const System&)> on_finish;
 };
 
 // Exit codes of `pdlab run` (the contract; docs/experiment-format.md):

@@ -1,4 +1,5 @@
-// The times a run stops at (every history sample, every snapshot, the end), and the number of
+// The times a run stops at (every history sample, every snapshot, the end, the corners of
+// prescribed motions), and the number of
 // fixed steps velocity Verlet takes to visit them: `pdlab check` prints that count, and it is the
 // `steps` of the run's summary.json.
 #pragma once
@@ -8,9 +9,10 @@
 
 namespace pdlab {
 
-// History samples every output.history_interval (below the end), the snapshots, the end; sorted,
-// and a time within 1e-9 dt of the one before it dropped.
-std::vector<double> stop_times(const ExperimentConfig& cfg, double dt);
+// History samples every output.history_interval (below the end), the snapshots, the end, and
+// `extra` (the motion loads' history corners, System::load_breakpoints); sorted, and a time
+// within 1e-9 dt of the one before it dropped.
+std::vector<double> stop_times(const ExperimentConfig& cfg, double dt, const std::vector<double>& extra = {});
 
 // Steps of velocity Verlet (models/integrator/velocity_verlet.cpp) from t = 0 through `stops`:
 // step ends are base + n dt; a step whose end t1 >= t_stop - 1e-6 dt is shortened to land on

@@ -17,16 +17,13 @@
 
 namespace pdlab {
 
-struct TractionLoad {
+// One [[load]] as the System applies it: the plugin, its points, and for motion loads the
+// reaction that held each point on its path at the last evaluation (2 per point) [N].
+struct LoadSlot {
+  std::unique_ptr<Load> load;
   std::vector<uint32_t> idx;
-  double bx = 0, by = 0;  // body force density on each selected point [N/m^3]
-  History history;
-};
-
-struct VelocityLoad {
-  std::vector<uint32_t> idx;
-  double vx = 0, vy = 0;  // [m/s]
-  History history;
+  uint8_t prescribed = 0;        // Load::prescribed(): bit c, component c follows the load's motion
+  std::vector<double> reaction;  // motion loads
 };
 
 class System {
@@ -42,8 +39,7 @@ public:
   std::unique_ptr<BondRule> rule;
   std::unique_ptr<BondFailure> failure;
   std::unique_ptr<RightHandSide> rhs_model;
-  std::vector<TractionLoad> tractions;
-  std::vector<VelocityLoad> velocities;
+  std::vector<LoadSlot> loads;
   std::vector<uint8_t> near_tip;      // within one horizon of a pre-crack tip
   std::vector<uint8_t> crack_seed;    // next to a pre-crack (the crack-tip search starts here)
   size_t precrack_bonds = 0;          // directed bonds removed by pre-cracks
@@ -89,11 +85,26 @@ public:
   // state there computes it in the same pass where the model can, and strain_energy() and
   // strain_energy_density() then use it until the next evaluation.
   void want_strain_energy_at(double t) { energy_wanted_t_ = t; }
-  // Called after every accepted step with the full state; observers (probes, work, fault checks)
-  // hang here. Throws UnstableError to stop the run.
+  // What an integrator calls after every accepted step (t the step's end): the motion loads'
+  // prescribed u and v are set on their points, then after_step runs.
+  void step_accepted(long step, double t);
+  // Called by step_accepted with the full state; observers (probes, work, fault checks) hang
+  // here. Throws UnstableError to stop the run.
   std::function<void(long step, double t, const double* u, const double* v)> after_step;
-  // Initial velocity of prescribed points, applied at t0.
+  // The velocities at t0: initial_velocity loads and the motion loads' v(t0).
   void apply_initial_velocity(double t0, double* v) const;
+  // Sets the prescribed components of the motion loads' points to u(t), v(t); the kinetic energy
+  // this gives them beyond what they had (a jump of a prescribed velocity at a history corner)
+  // is work of those loads, added to impulse_work.
+  void enforce_motion(double t);
+  // Times in (0, end) the run must land a step on (the motion loads' history corners).
+  std::vector<double> load_breakpoints() const;
+  // Work the motion loads did through velocity jumps since the last call [J].
+  double take_impulse_work() {
+    const double w = impulse_work_;
+    impulse_work_ = 0;
+    return w;
+  }
 
   // --- counters ---
   long rhs_evaluations = 0;
@@ -116,7 +127,8 @@ public:
   void strain_energy_density(std::vector<double>& W) const;
   double kinetic_energy() const;
   double strain_energy() const;
-  // Power of the traction loads at time t for velocities v [W].
+  // Power of the loads at time t for velocities v [W]: force loads' b . v V, and the motion
+  // loads' reactions (from the last evaluation) . v.
   double load_power(double t, const double* v) const;
 
 private:
@@ -127,7 +139,7 @@ private:
   void mark_unbreakable();
   void build_loads();
   void setup_model();
-  void add_loads(double t, double* a) const;
+  void add_loads(double t, double* a);
   void record_breaks(double t, size_t nb, bool tip);
   // An evaluation that does not leave the strain energy of S.u() behind.
   void evaluation_without_energy() { energy_valid_ = false; }
@@ -137,6 +149,7 @@ private:
   ExperimentConfig cfg_;
   std::vector<uint32_t> load_points_;  // points under any load, sorted, once each
   std::vector<double> v_half_;         // their v + kick0 a during verlet_step (2 per point)
+  double impulse_work_ = 0;
   StateCheck state_check_ = StateCheck::unchecked;
   double energy_wanted_t_ = std::numeric_limits<double>::quiet_NaN();
   mutable std::vector<double> energy_W_;  // strain energy density of u(), when energy_valid_

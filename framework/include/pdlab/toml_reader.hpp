@@ -20,6 +20,10 @@ public:
 
   bool present() const { return table_ != nullptr; }
   bool has(const std::string& key) const;
+  // A required key: when absent, the error names a key of the table one typo away from it
+  // (as an unknown key), else says `what` of the missing key.
+  void require(const std::string& key, const std::string& what);
+  std::vector<std::string> keys() const;  // the keys the table holds, in order
   int line() const { return line_; }
   int line_of(const std::string& key) const;
   std::string key_path(const std::string& key) const;
@@ -59,6 +63,7 @@ public:
 
 private:
   const toml::node* get(const std::string& key, bool required);
+  void throw_typo_of(const std::string& key) const;
   const toml::table* table_;
   std::string path_, file_;
   int line_;

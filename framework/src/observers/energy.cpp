@@ -32,7 +32,7 @@ public:
 
   void step(RunContext& c, long, double t) override {
     const double p = c.sys.load_power(t, c.sys.v());
-    work_ += 0.5 * (p + last_power_) * (t - last_t_);
+    work_ += 0.5 * (p + last_power_) * (t - last_t_) + c.sys.take_impulse_work();
     last_power_ = p, last_t_ = t;
   }
 
@@ -40,11 +40,13 @@ public:
     if (!s.history) return;
     System& S = c.sys;
     K_ = S.kinetic_energy(), U_ = S.strain_energy();
-    const double bound = c.cfg.time.energy_bound * std::max({work_, e_floor_ref_, 1e-30});
+    // Total energy never exceeds what the loads put in plus the initial energy, in exact arithmetic.
+    const double bound = c.cfg.time.energy_bound * std::max({work_ + e_floor_ref_, e_floor_ref_, 1e-30});
     if (K_ + U_ > bound)
-      throw UnstableError(fmt::format("total energy {:.4g} J exceeds {} x the work done by loads ({:.4g} J) at step {}, "
-                                      "t = {:.6g} s; likely cause: {}",
-                                      K_ + U_, c.cfg.time.energy_bound, work_, c.integ.steps(), s.t, c.fault_cause),
+      throw UnstableError(fmt::format("total energy {:.4g} J exceeds {} x the work done by loads plus the initial energy "
+                                      "({:.4g} J + {:.4g} J) at step {}, t = {:.6g} s; likely cause: {}",
+                                      K_ + U_, c.cfg.time.energy_bound, work_, e_floor_ref_, c.integ.steps(), s.t,
+                                      c.fault_cause),
                           c.integ.steps(), s.t);
     good_state_ = S.state, good_t_ = s.t, good_step_ = c.integ.steps();
   }

@@ -1,0 +1,40 @@
+// Pieces the load plugins share (models/load/*.cpp), for in-tree and out-of-tree loads alike:
+// point selection by box or by edge segment, the common `history` parameter, and the checks a
+// load's parameters get when the experiment file is read.
+#pragma once
+#include <array>
+#include <string>
+#include <vector>
+
+#include "pdlab/config.hpp"
+#include "pdlab/params.hpp"
+#include "pdlab/plugins.hpp"
+
+namespace pdlab {
+
+class Section;
+
+// The ParamSpec of the `history` key every load kind takes: [[t, factor], ...], piecewise linear,
+// the factor held before the first and after the last point; absent: a constant 1.
+ParamSpec history_param_spec();
+// The history of a load's parameters (empty: constant 1).
+History history_of(const ParamValues& p);
+// Checks at file reading: the history's times (>= 0, strictly increasing).
+void check_history(const ParamValues& p, Section& s);
+
+// A box [[x0, y0], [x1, y1]] [m] from a Pairs parameter; check_box: x0 <= x1, y0 <= y1, and the
+// box overlaps the plate.
+Box box_of(const ParamValues& p, const std::string& name);
+void check_box(const ParamValues& p, const std::string& name, const ExperimentConfig& cfg, Section& s);
+
+// The points whose cell centre lies in the box; the outer layer of points of an edge
+// ("top", "bottom", "left", "right") with their position along it in [a, b] [m].
+std::vector<uint32_t> points_in_box(const Points& P, const Box& b);
+std::vector<uint32_t> points_on_edge(const Points& P, const std::string& edge, double a, double b);
+// The length of an edge of the plate as the experiment gives it [m].
+double edge_length(const ExperimentConfig& cfg, const std::string& edge);
+
+// Throws the InputError of a load that selects no points, naming ctx.key.`key` and its line.
+[[noreturn]] void no_points_selected(const Load::SetupContext& ctx, const std::string& key, const std::string& detail);
+
+}  // namespace pdlab

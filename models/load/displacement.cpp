@@ -1,0 +1,58 @@
+// Prescribed displacement [m] in a box (a quasi-static pull, a grip): every point whose cell
+// centre lies in the box is held at u(t) = displacement x factor(t), v = displacement x
+// d factor/dt, in both components. The reaction that holds the points there does work, which
+// the run counts; where the history has a corner, the velocity jumps, and the kinetic energy the
+// jump gives the points is counted as work too (System::enforce_motion).
+#include "pdlab/load_helpers.hpp"
+#include "pdlab/toml_reader.hpp"
+
+namespace pdlab {
+namespace {
+
+class Displacement final : public Load {
+public:
+  explicit Displacement(const ParamValues& p) : box_(box_of(p, "box")), d_(p.reals("displacement")), history_(history_of(p)) {}
+
+  std::vector<uint32_t> select(const SetupContext& c) override {
+    std::vector<uint32_t> idx = points_in_box(c.points, box_);
+    if (idx.empty()) no_points_selected(c, "box", "no cell centre lies in the box");
+    return idx;
+  }
+
+  Action at(double t) const override {
+    Action a;
+    const double f = history_.factor(t), r = history_.rate(t);
+    for (int c = 0; c < 2; ++c) a.u[c] = d_[c] * f, a.v[c] = d_[c] * r;  // piecewise linear: a = 0
+    return a;
+  }
+  uint8_t prescribed() const override { return 3; }
+  std::vector<double> breakpoints() const override { return history_.corners(); }
+
+private:
+  Box box_;
+  std::vector<double> d_;
+  History history_;
+};
+
+void check(const ParamValues& p, const ExperimentConfig& c, Section& s) {
+  check_box(p, "box", c, s);
+  check_history(p, s);
+}
+
+}  // namespace
+
+void register_displacement_load() {
+  using K = ParamSpec::Kind;
+  std::vector<ParamSpec> params = {
+      {"box", K::Pairs, std::nullopt, "m", "[[x0, y0], [x1, y1]]: the points whose cell centre lies in it", std::nullopt,
+       std::nullopt, {}, false, 2},
+      {"displacement", K::Reals, std::nullopt, "m", "[ux, uy]: the prescribed displacement at factor 1", std::nullopt,
+       std::nullopt, {}, false, 2},
+      history_param_spec(),
+  };
+  Registry<Load>::instance().add({"displacement", "prescribed displacement x history in a box (both components; work counted)",
+                                  "a kinematic boundary condition", std::move(params),
+                                  [](const ParamValues& p) { return std::make_unique<Displacement>(p); }, check});
+}
+
+}  // namespace pdlab

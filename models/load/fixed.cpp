@@ -1,0 +1,48 @@
+// A fixed support in a box: the chosen components of every point whose cell centre lies in the
+// box are held at u = v = 0 (components = ["x"], ["y"] or both). The reaction does no work (the
+// points do not move in the held components).
+#include "pdlab/load_helpers.hpp"
+#include "pdlab/toml_reader.hpp"
+
+namespace pdlab {
+namespace {
+
+class Fixed final : public Load {
+public:
+  explicit Fixed(const ParamValues& p) : box_(box_of(p, "box")) {
+    for (const auto& c : p.string_list("components")) mask_ |= c == "x" ? 1 : 2;
+  }
+
+  std::vector<uint32_t> select(const SetupContext& c) override {
+    std::vector<uint32_t> idx = points_in_box(c.points, box_);
+    if (idx.empty()) no_points_selected(c, "box", "no cell centre lies in the box");
+    return idx;
+  }
+  Action at(double) const override { return {}; }
+  uint8_t prescribed() const override { return mask_; }
+
+private:
+  Box box_;
+  uint8_t mask_ = 0;
+};
+
+void check(const ParamValues& p, const ExperimentConfig& c, Section& s) {
+  check_box(p, "box", c, s);
+  if (p.string_list("components").empty()) s.fail("components", "expected [\"x\"], [\"y\"] or [\"x\", \"y\"]");
+}
+
+}  // namespace
+
+void register_fixed_load() {
+  using K = ParamSpec::Kind;
+  std::vector<ParamSpec> params = {
+      {"box", K::Pairs, std::nullopt, "m", "[[x0, y0], [x1, y1]]: the points whose cell centre lies in it", std::nullopt,
+       std::nullopt, {}, false, 2},
+      {"components", K::Strings, "[\"x\", \"y\"]", "", "the components held at zero", std::nullopt, std::nullopt, {"x", "y"}},
+  };
+  Registry<Load>::instance().add({"fixed", "u = v = 0 in a box, in the chosen components (a support)",
+                                  "a kinematic boundary condition", std::move(params),
+                                  [](const ParamValues& p) { return std::make_unique<Fixed>(p); }, check});
+}
+
+}  // namespace pdlab

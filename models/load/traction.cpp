@@ -1,0 +1,72 @@
+// Traction on an edge segment [Pa] (the paper's impact stress, Sec. 5.1): a force per unit length
+// of edge and unit thickness, traction x (b - a) x h in total, shared equally by the outer layer
+// of points of the edge with their position along it in span = [a, b], as a body force density
+// on each, times the history's factor.
+#include <fmt/core.h>
+
+#include "pdlab/error.hpp"
+#include "pdlab/load_helpers.hpp"
+#include "pdlab/toml_reader.hpp"
+
+namespace pdlab {
+namespace {
+
+class Traction final : public Load {
+public:
+  explicit Traction(const ParamValues& p)
+      : edge_(p.string("edge")), span_(p.reals("span")), traction_(p.reals("traction")), history_(history_of(p)) {}
+
+  std::vector<uint32_t> select(const SetupContext& c) override {
+    const double len = edge_length(c.cfg, edge_);
+    const double a = span_.empty() ? 0.0 : span_[0], b = span_.empty() ? len : span_[1];
+    std::vector<uint32_t> idx = points_on_edge(c.points, edge_, a, b);
+    if (idx.empty())
+      no_points_selected(c, c.spec.lines.count("span") ? "span" : "edge",
+                         fmt::format("no cell centre of the {} edge lies in [{}, {}] m", edge_, a, b));
+    const double per_volume = (b - a) * c.points.thickness / (static_cast<double>(idx.size()) * c.points.vol[idx[0]]);
+    b_ = {traction_[0] * per_volume, traction_[1] * per_volume};
+    return idx;
+  }
+
+  Action at(double t) const override {
+    Action act;
+    act.force = b_;
+    act.factor = history_.factor(t);
+    return act;
+  }
+
+private:
+  std::string edge_;
+  std::vector<double> span_, traction_;
+  History history_;
+  std::array<double, 2> b_{};  // the body force density at factor 1 [N/m^3]
+};
+
+void check(const ParamValues& p, const ExperimentConfig& c, Section& s) {
+  check_history(p, s);
+  if (!s.has("span")) return;
+  const auto& sp = p.reals("span");
+  const std::string& edge = p.string("edge");
+  const double len = edge_length(c, edge), tol = 1e-9 * len;
+  if (!(sp[1] > sp[0]) || sp[0] < -tol || sp[1] > len + tol)
+    s.fail("span", fmt::format("expected [a, b] with 0 <= a < b <= {} m (along the {} edge), got [{}, {}]", len, edge, sp[0], sp[1]));
+}
+
+}  // namespace
+
+void register_traction_load() {
+  using K = ParamSpec::Kind;
+  std::vector<ParamSpec> params = {
+      {"edge", K::String, std::nullopt, "", "the loaded edge", std::nullopt, std::nullopt, {"top", "bottom", "left", "right"}},
+      {"span", K::Reals, "[]", "m", "[a, b]: the loaded segment, along the edge from its low end (none: the whole edge)",
+       std::nullopt, std::nullopt, {}},
+      {"traction", K::Reals, std::nullopt, "Pa", "[tx, ty]: the traction (force per unit edge area)", std::nullopt,
+       std::nullopt, {}, false, 2},
+      history_param_spec(),
+  };
+  Registry<Load>::instance().add({"traction", "a traction [Pa] on an edge segment, shared by its outer layer of points",
+                                  "Silling & Askari 2005 (loads as body forces on a boundary layer)", std::move(params),
+                                  [](const ParamValues& p) { return std::make_unique<Traction>(p); }, check});
+}
+
+}  // namespace pdlab

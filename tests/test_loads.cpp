@@ -1,0 +1,226 @@
+// Loads as plugins (models/load/*.cpp) and the energy account (framework/src/observers/energy.cpp):
+//   1. every load kind does the work it should: in an elastic run (fracture off) of each kind,
+//      kinetic + strain energy stays within 1% of the work of the loads + the initial energy
+//      (energy conservation of the continuum; velocity Verlet's error is far below that at a
+//      quarter of the stable step);
+//   2. a prescribed motion follows its path exactly (u and v at every step end), a fixed support
+//      does not move, an initial velocity is the initial energy;
+//   3. a run with fracture dissipates at least the energy its broken bonds held at breaking
+//      (1/2 c s0^2 |xi| beta V_i V_j per pair: every bond breaks at s >= s0);
+//   4. bad load tables are one-line errors naming the key.
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include <fmt/core.h>
+
+#include "pdlab/config.hpp"
+#include "pdlab/error.hpp"
+#include "pdlab/registry.hpp"
+#include "pdlab/simulation.hpp"
+#include "pdlab/system.hpp"
+#include "test_util.hpp"
+
+using namespace pdlab;
+
+namespace {
+
+// A 20 x 10 mm homogeneous plate (c_P = sqrt(9E/8 rho) = 3000 m/s), dx = 0.5 mm, fracture off,
+// 10 us at a quarter of the stable step, history every 0.25 us; `loads` its [[load]] tables.
+std::string plate(const std::string& loads, bool fracture = false, const std::string& extra = "") {
+  return fmt::format(
+      "[experiment]\nname = \"loads\"\n[geometry]\nlength = 0.020\nwidth = 0.010\nthickness = 0.001\n"
+      "[discretization]\ndx = 0.5e-3\nm = 3\n[material]\ngradient = \"homogeneous\"\nE = 8.0e9\nrho = 1000.0\nG0 = 50.0\n"
+      "[model]\nfracture = {}\n[time]\nend = 10.0e-6\nsafety = 0.25\n[output]\nhistory_interval = 0.25e-6\n{}{}",
+      fracture ? "true" : "false", extra, loads);
+}
+
+struct Balance {
+  RunResult r;
+  double worst = 0;  // max over samples of |K + U - (W + E0)| / (W + E0), where W + E0 > 5% of its end value
+};
+
+Balance run_balance(const std::string& text) {
+  register_builtin_plugins();
+  RunOptions opt;
+  opt.quiet = true;
+  Balance b;
+  b.r = run_experiment(load_experiment_text(text, "loads.toml"), opt);
+  REQUIRE_MESSAGE(b.r.exit_code == kExitOk, b.r.summary.value("message", std::string()));
+  const auto& cols = b.r.history_columns;
+  const auto col = [&](const char* n) { return static_cast<size_t>(std::find(cols.begin(), cols.end(), n) - cols.begin()); };
+  const size_t K = col("kinetic_energy"), U = col("strain_energy"), W = col("external_work");
+  const double E0 = b.r.summary["energy"]["initial"].get<double>();
+  const double in_end = b.r.history.back()[W] + E0;
+  REQUIRE(in_end > 0);
+  for (const auto& row : b.r.history) {
+    const double in = row[W] + E0;
+    if (in > 0.05 * in_end) b.worst = std::max(b.worst, std::abs(row[K] + row[U] - in) / in);
+  }
+  return b;
+}
+
+}  // namespace
+
+TEST_CASE("loads: kinetic + strain energy stays within 1% of work + initial energy, for every load kind") {
+  struct Case {
+    const char* name;
+    std::string loads;
+  };
+  const std::vector<Case> cases = {
+      {"traction", "[[load]]\nkind = \"traction\"\nedge = \"top\"\nspan = [0.005, 0.015]\ntraction = [0.0, -2.0e6]\n"
+                   "history = [[0.0, 0.0], [1.0e-6, 1.0]]\n"},
+      {"velocity", "[[load]]\nkind = \"velocity\"\nbox = [[0.0, 0.0], [0.001, 0.010]]\nvelocity = [1.0, 0.0]\n"
+                   "history = [[0.0, 0.0], [1.0e-6, 1.0]]\n"},
+      {"velocity, starting at speed", "[[load]]\nkind = \"velocity\"\nbox = [[0.0, 0.0], [0.001, 0.010]]\nvelocity = [1.0, 0.0]\n"},
+      {"displacement", "[[load]]\nkind = \"displacement\"\nbox = [[0.019, 0.0], [0.020, 0.010]]\ndisplacement = [2.0e-6, 0.0]\n"
+                       "history = [[0.0, 0.0], [4.0e-6, 1.0]]\n"},
+      {"fixed + body force", "[[load]]\nkind = \"fixed\"\nbox = [[0.0, 0.0], [0.020, 0.001]]\n"
+                             "[[load]]\nkind = \"body_force\"\nbox = [[0.0, 0.0], [0.020, 0.010]]\nforce = [0.0, -1.0e9]\n"
+                             "history = [[0.0, 0.0], [1.0e-6, 1.0]]\n"},
+      {"initial velocity", "[[load]]\nkind = \"initial_velocity\"\nbox = [[0.008, 0.003], [0.012, 0.007]]\nvelocity = [0.0, 2.0]\n"},
+      {"fixed x only + traction", "[[load]]\nkind = \"fixed\"\nbox = [[0.0, 0.0], [0.0005, 0.010]]\ncomponents = [\"x\"]\n"
+                                  "[[load]]\nkind = \"traction\"\nedge = \"right\"\ntraction = [1.0e6, 0.0]\n"},
+  };
+  for (const auto& c : cases) {
+    const std::string name = c.name;
+    CAPTURE(name);
+    const Balance b = run_balance(plate(c.loads));
+    MESSAGE(fmt::format("{}: work {:.4e} J, initial {:.4e} J, worst |K + U - (W + E0)| / (W + E0) = {:.2e}", c.name,
+                        b.r.summary["energy"]["external_work"].get<double>(), b.r.summary["energy"]["initial"].get<double>(),
+                        b.worst));
+    CHECK(b.worst < 0.01);
+  }
+}
+
+TEST_CASE("loads: a prescribed motion is followed exactly, a support stays put, an initial velocity is initial energy") {
+  register_builtin_plugins();
+  const auto final_state = [](const std::string& text) {
+    std::vector<double> state;
+    std::vector<double> y;
+    RunOptions opt;
+    opt.quiet = true;
+    opt.on_finish = [&](const System& S) {
+      state = S.state;
+      y = S.points.y;
+    };
+    const RunResult r = run_experiment(load_experiment_text(text, "loads.toml"), opt);
+    REQUIRE(r.exit_code == kExitOk);
+    return std::make_tuple(r, state, y);
+  };
+  SUBCASE("displacement: u = d x factor(t), v = d x factor'(t) on every point of the box, at the end") {
+    const auto [r, st, y] = final_state(plate("[[load]]\nkind = \"displacement\"\nbox = [[0.019, 0.0], [0.020, 0.010]]\n"
+                                              "displacement = [2.0e-6, -1.0e-6]\nhistory = [[0.0, 0.0], [20.0e-6, 1.0]]\n"));
+    const size_t n = st.size() / 4;
+    size_t held = 0;
+    for (size_t i = 0; i < n; ++i) {
+      if ((i % 40) < 38) continue;  // the two right-most columns, x = 19.25 and 19.75 mm
+      ++held;
+      CHECK(st[2 * i] == doctest::Approx(2.0e-6 * 0.5).epsilon(1e-12));  // factor(10 us) = 0.5
+      CHECK(st[2 * i + 1] == doctest::Approx(-1.0e-6 * 0.5).epsilon(1e-12));
+      CHECK(st[2 * n + 2 * i] == doctest::Approx(2.0e-6 / 20.0e-6).epsilon(1e-12));
+    }
+    CHECK(held == 40);
+  }
+  SUBCASE("fixed: the held components never move; the free ones do") {
+    const auto [r, st, y] = final_state(plate("[[load]]\nkind = \"fixed\"\nbox = [[0.0, 0.0], [0.020, 0.001]]\ncomponents = [\"y\"]\n"
+                                              "[[load]]\nkind = \"traction\"\nedge = \"top\"\ntraction = [1.0e6, -1.0e6]\n"));
+    const size_t n = st.size() / 4;
+    double moved_x = 0;
+    for (size_t i = 0; i < n; ++i)
+      if (y[i] < 0.001) {
+        CHECK(st[2 * i + 1] == 0.0);
+        CHECK(st[2 * n + 2 * i + 1] == 0.0);
+        moved_x = std::max(moved_x, std::abs(st[2 * i]));
+      }
+    CHECK(moved_x > 0);
+    CHECK(r.summary["energy"]["external_work"].get<double>() > 0);
+  }
+  SUBCASE("initial velocity: E0 = 1/2 m v^2 of the box's points, and no work") {
+    const auto [r, st, y] = final_state(plate("[[load]]\nkind = \"initial_velocity\"\nbox = [[0.008, 0.003], [0.012, 0.007]]\n"
+                                              "velocity = [0.0, 2.0]\n"));
+    const double m = 1000.0 * 0.5e-3 * 0.5e-3 * 0.001;  // rho dx^2 h per point
+    const double points = 8 * 8;  // cell centres 8.25 .. 11.75 mm by 3.25 .. 6.75 mm
+    CHECK(r.summary["energy"]["initial"].get<double>() == doctest::Approx(0.5 * m * 4.0 * points).epsilon(1e-12));
+    CHECK(r.summary["energy"]["external_work"].get<double>() == 0.0);
+  }
+}
+
+TEST_CASE("loads: a run with fracture dissipates at least the energy its broken bonds held at breaking") {
+  register_builtin_plugins();
+  // A 20 x 10 mm plate with a 3 mm edge crack, its top pulled up at 2 m/s and its bottom held.
+  const std::string loads =
+      "[[crack]]\nfrom = [0.010, 0.0]\nto = [0.010, 0.003]\n"
+      "[[load]]\nkind = \"fixed\"\nbox = [[0.0, 0.0], [0.020, 0.0005]]\n"
+      "[[load]]\nkind = \"velocity\"\nbox = [[0.0, 0.0095], [0.020, 0.010]]\nvelocity = [0.0, 2.0]\n"
+      "history = [[0.0, 0.0], [1.0e-6, 1.0]]\n";
+  double held = 0;
+  size_t broken_pairs = 0;
+  RunOptions opt;
+  opt.quiet = true;
+  opt.on_finish = [&](const System& S) {
+    const auto& cv = test::bond_array(S, "micromodulus_volume");
+    const auto& s0 = test::bond_array(S, "critical_stretch");
+    const BondFamily& B = S.bonds;
+    const System fresh(S.config());  // the pre-cracks alone
+    for (size_t i = 0; i < S.n(); ++i)
+      for (uint32_t k = B.offset[i]; k < B.offset[i + 1]; ++k)
+        if (B.broken[k] && !fresh.bonds.broken[k]) held += 0.25 * cv[k] * s0[k] * s0[k] * B.len[k] * S.points.vol[i], ++broken_pairs;
+  };
+  const RunResult r = run_experiment(load_experiment_text(plate(loads, true, ""), "frac.toml"), opt);
+  REQUIRE(r.exit_code == kExitOk);
+  const double dissipated = r.summary["energy"]["dissipated"].get<double>();
+  MESSAGE(fmt::format("{} broken directed bonds held {:.4e} J at breaking; dissipated {:.4e} J; work {:.4e} J", broken_pairs,
+                      held, dissipated, r.summary["energy"]["external_work"].get<double>()));
+  REQUIRE(broken_pairs > 100);
+  CHECK(dissipated >= held);
+}
+
+TEST_CASE("loads: the Kalthoff-Winkler edge impact (a prescribed velocity) runs through, its work counted") {
+  // experiments/kalthoff_winkler.toml on a coarse grid (dx = 2 mm, 30 us): a velocity-driven scene
+  // with fracture must complete, and its energy account must close: the work of the driven edge
+  // is what the plate holds as kinetic and strain energy plus what the broken bonds took, so
+  // dissipated = W - K - U lies between 0 and W (energy conservation with dissipation only).
+  register_builtin_plugins();
+  RunOptions opt;
+  opt.quiet = true;
+  const RunResult r = run_experiment(
+      load_experiment(std::string(PDLAB_SOURCE_DIR) + "/experiments/kalthoff_winkler.toml",
+                      {"discretization.dx=2.0e-3", "time.dt=0.25e-6", "time.end=30.0e-6", "output.snapshots=[]",
+                       "output.history_interval=1.0e-6"}),
+      opt);
+  REQUIRE_MESSAGE(r.exit_code == kExitOk, r.summary.value("message", std::string()));
+  const auto& e = r.summary["energy"];
+  const double W = e["external_work"].get<double>(), D = e["dissipated"].get<double>();
+  MESSAGE(fmt::format("Kalthoff-Winkler, dx = 2 mm: work {:.4e} J, dissipated {:.4e} J, broken bonds {}", W, D,
+                      r.summary["broken_bonds"].dump()));
+  CHECK(W > 0);
+  CHECK(D >= 0);
+  CHECK(D < W);
+  CHECK(r.summary["broken_bonds"].get<double>() > 0);
+}
+
+TEST_CASE("loads: bad load tables are one-line errors naming the key") {
+  register_builtin_plugins();
+  const auto error_of = [](const std::string& loads) -> std::string {
+    try {
+      System S(load_experiment_text(plate(loads), "bad.toml"));
+    } catch (const InputError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  CHECK(test::contains(error_of("[[load]]\nkind = \"fixd\"\nbox = [[0.0, 0.0], [0.02, 0.001]]\n"), "did you mean \"fixed\""));
+  CHECK(test::contains(error_of("[[load]]\nkind = \"fixed\"\nbox = [[0.0, 0.0], [0.02, 0.001]]\ncomponents = [\"z\"]\n"),
+                       "load[0].components"));
+  CHECK(test::contains(error_of("[[load]]\nkind = \"displacement\"\nbox = [[0.0, 0.0], [0.02, 0.001]]\n"),
+                       "load[0].displacement"));
+  CHECK(test::contains(error_of("[[load]]\nkind = \"fixed\"\nbox = [[0.0, 0.0], [0.02, 0.001]]\n"
+                                "[[load]]\nkind = \"velocity\"\nbox = [[0.0, 0.0], [0.02, 0.0005]]\nvelocity = [1.0, 0.0]\n"),
+                       "an earlier load prescribes too"));
+  CHECK(test::contains(error_of("[[load]]\nkind = \"body_force\"\nbox = [[0.0101, 0.0051], [0.0102, 0.0052]]\nforce = [0.0, 1.0]\n"),
+                       "the load selects no points"));
+}
