@@ -243,7 +243,8 @@ public:
       if (k < paths_.size())
         for (const auto& p : paths_[k]) path.push_back(point_json(p));
       const Tip* l = tr.lead();
-      per.push_back({{"length0", tr.length0}, {"length", tr.length()}, {"max_speed", tr.max_speed()},
+      per.push_back({{"from", point_json(c.cfg.cracks[k].from)}, {"to", point_json(c.cfg.cracks[k].to)},
+                     {"length0", tr.length0}, {"length", tr.length()}, {"max_speed", tr.max_speed()},
                      {"tip", l ? point_json(l->position) : json(nullptr)},
                      {"angle", l ? json_or_null(tip_angle(*l)) : json(nullptr)}, {"tips", tips}, {"path", path}});
     }
