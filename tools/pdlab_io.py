@@ -29,3 +29,32 @@ def history_rows(path):
         names = [column_name(h) for h in next(reader)]
         for row in reader:
             yield dict(zip(names, row))
+
+
+def text_attr(obj, name, default=""):
+    """A string attribute of an h5py object (HDF5 stores pdlab's as fixed-length bytes)."""
+    v = obj.attrs.get(name, default)
+    return v.decode() if isinstance(v, bytes) else str(v)
+
+
+def last_snapshot(path, field):
+    """(image (ny, nx), extent [x0, x1, y0, y1] in m, time in s) of the last snapshot of fields.h5
+    that holds `field`, or None. The points are in grid order, x fastest, so a scalar field
+    reshapes as (ny, nx); the extent is that of the cells around /coordinates."""
+    import os
+
+    import h5py
+    import numpy as np
+
+    if not os.path.exists(path):
+        return None
+    with h5py.File(path, "r") as f:
+        groups = sorted(k for k in f if k.startswith("snapshot_") and field in f[k])
+        if not groups:
+            return None
+        nx, ny, dx = int(f.attrs["nx"]), int(f.attrs["ny"]), float(f.attrs["dx"])
+        xy = np.asarray(f["coordinates"])
+        g = f[groups[-1]]
+        img = np.asarray(g[field]).reshape(ny, nx)
+        extent = [xy[:, 0].min() - dx / 2, xy[:, 0].max() + dx / 2, xy[:, 1].min() - dx / 2, xy[:, 1].max() + dx / 2]
+        return img, extent, float(g.attrs["time"])
