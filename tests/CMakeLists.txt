@@ -82,3 +82,25 @@ add_test(NAME function_length
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 add_test(NAME function_length_checker COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/check_function_length.py --self-test)
 set_tests_properties(function_length function_length_checker PROPERTIES LABELS structure)
+
+# Output layout (docs/output.md). One short run of tests/data/small_plate.toml with every field;
+# then fields.xmf is checked against fields.h5 as ParaView's XDMF readers need it (Vector = 3
+# components, dimensions of the datasets, Node centring, Polyvertex topology, XY geometry from
+# /coordinates, a unit on every dataset), and, where Debian's paraview and python3-paraview are
+# installed (about 1 GB: not in tools/setup.sh), ParaView itself reads it headless and
+# WarpByVector moves every point by its displacement. Without pvbatch that test is skipped.
+set(PDLAB_FIELDS_RUN ${CMAKE_CURRENT_BINARY_DIR}/output_fields)
+add_test(NAME output_fields_run
+         COMMAND $<TARGET_FILE:pdlab> run ${CMAKE_CURRENT_SOURCE_DIR}/data/small_plate.toml -o ${PDLAB_FIELDS_RUN} -q -t 1
+                 --set "output.fields=[\"damage\",\"strain_energy_density\",\"displacement\",\"velocity\",\"E\",\"rho\",\"G0\"]")
+set_tests_properties(output_fields_run PROPERTIES FIXTURES_SETUP output_fields LABELS output)
+add_test(NAME xdmf_layout COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/output/check_xdmf.py ${PDLAB_FIELDS_RUN})
+find_program(PDLAB_PVBATCH pvbatch)
+if(PDLAB_PVBATCH)
+  add_test(NAME xdmf_paraview COMMAND ${PDLAB_PVBATCH} ${CMAKE_CURRENT_SOURCE_DIR}/output/paraview_warp.py ${PDLAB_FIELDS_RUN})
+  set_tests_properties(xdmf_paraview PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+else()
+  add_test(NAME xdmf_paraview COMMAND ${CMAKE_COMMAND} -E echo "pvbatch not found (Debian paraview, python3-paraview): skipped")
+  set_tests_properties(xdmf_paraview PROPERTIES SKIP_REGULAR_EXPRESSION "skipped")
+endif()
+set_tests_properties(xdmf_layout xdmf_paraview PROPERTIES FIXTURES_REQUIRED output_fields LABELS output)
