@@ -85,6 +85,10 @@ REGISTRY = [
         "paper": "Not in the paper: the width of the impacted zone is assumed (10 mm). This study "
                  "shows how wave arrival and crack initiation depend on it.",
         "quick": ["discretization.dx=1.0e-3"],
+        # summary.json numbers drawn per variant, with the `value` of these reference.toml checks
+        "variant_plot": {"keys": ["probes.bottom.arrival_time", "crack.initiation_time"],
+                         "labels": ["wave arrival (bottom probe)", "crack initiation"],
+                         "references": ["arrival_experiment", "initiation_experiment"]},
     },
     {
         "file": "rousseau_single_power_law.toml",
@@ -95,15 +99,17 @@ REGISTRY = [
     },
 ]
 
-# The paper's point counts (docs/model.md sec. 7) against ours: (label, L, W, dx, paper count).
-PAPER_GRIDS = [
-    ("152 x 37 mm, dx = 1 mm", 0.152, 0.037, 1.0e-3, 6006),
-    ("152 x 37 mm, dx = 0.75 mm", 0.152, 0.037, 0.75e-3, 10455),
-    ("152 x 37 mm, dx = 0.667 mm", 0.152, 0.037, 2.0e-3 / 3, 13340),
-    ("152 x 37 mm, dx = 0.5 mm", 0.152, 0.037, 0.5e-3, 23256),
-    ("152 x 37 mm, dx = 0.4 mm", 0.152, 0.037, 0.4e-3, 35908),
-    ("50 x 25 mm, dx = 0.25 mm", 0.050, 0.025, 0.25e-3, 20604),
+# The paper's point counts (docs/model.md sec. 7): (plate L, W, dx, count). The report sets them
+# beside the grids this pass ran (summary.json grid and points).
+PAPER_POINTS = [
+    (0.152, 0.037, 1.0e-3, 6006),
+    (0.152, 0.037, 0.75e-3, 10455),
+    (0.152, 0.037, 2.0e-3 / 3, 13340),
+    (0.152, 0.037, 0.5e-3, 23256),
+    (0.152, 0.037, 0.4e-3, 35908),
+    (0.050, 0.025, 0.25e-3, 20604),
 ]
+REFERENCE = os.path.join(ROOT, "validation", "reference.toml")
 
 
 def us(v):
@@ -155,7 +161,7 @@ def run_entry(args, entry, out_root):
     doc = load_toml(path)
     is_study = "study" in doc
     name = doc["study"]["name"] if is_study else doc["experiment"]["name"]
-    out = os.path.join(out_root, name)
+    out = os.path.join(out_root, entry.get("dir", name))
     sets = []
     if args.quick:
         if "quick_study" in entry or "quick_variants" in entry:
@@ -216,47 +222,70 @@ def first_arrival(s):
     return None
 
 
-def sensitivity_plot(res, fig_dir):
-    rows = []
-    for name, s, _ in variants_of(res):
-        if not s:
-            continue
-        width = None
-        for o in next((v["overrides"] for v in json.load(open(os.path.join(res["out"], "sweep.json")))["variants"]
-                       if v["variant"] == name), []):
-            if o.startswith("load[0].span="):
-                a, b = json.loads(o.split("=", 1)[1])
-                width = (b - a) * 1e3
-        rows.append((width, first_arrival(s), (s.get("crack") or {}).get("initiation_time")))
-    rows = [r for r in rows if r[0] is not None]
-    if not rows:
-        return None, rows
-    rows.sort()
+def lookup(obj, key):
+    """obj at a dotted key of summary.json ('probes.bottom.arrival_time'), or None."""
+    for part in key.split("."):
+        if isinstance(obj, list) and part.isdigit() and int(part) < len(obj):
+            obj = obj[int(part)]
+        elif isinstance(obj, dict) and part in obj:
+            obj = obj[part]
+        else:
+            return None
+    return obj
+
+
+def variant_plot(res, fig_dir):
+    """The entry's variant_plot: summary.json numbers (times, in us) of every variant, with the
+    values of the named reference.toml checks as horizontal lines. (png, table rows)."""
+    spec = res["entry"]["variant_plot"]
+    runs = [(name, s) for name, s, _ in variants_of(res) if s]
+    if not runs:
+        return None, []
+    checks = {c["id"]: c for c in load_toml(REFERENCE).get("check", [])}
+    rows = [(name, [lookup(s, k) for k in spec["keys"]]) for name, s in runs]
     fig, ax = plt.subplots(figsize=(6.5, 4))
-    w = [r[0] for r in rows]
-    ax.plot(w, [r[1] * 1e6 if r[1] else float("nan") for r in rows], "o-", label="wave arrival (bottom probe)")
-    ax.plot(w, [r[2] * 1e6 if r[2] else float("nan") for r in rows], "s-", label="crack initiation")
-    ax.axhline(85, color="gray", ls="--", lw=0.8)
-    ax.text(w[-1], 86, "experiment: initiation ~85 us", ha="right", fontsize=8, color="gray")
-    ax.axhline(12.5, color="gray", ls=":", lw=0.8)
-    ax.text(w[-1], 13.5, "experiment: arrival 12.5 us", ha="right", fontsize=8, color="gray")
-    ax.set_xlabel("width of the impacted zone [mm]")
+    x = list(range(len(rows)))
+    for k, label in enumerate(spec["labels"]):
+        ax.plot(x, [r[1][k] * 1e6 if isinstance(r[1][k], (int, float)) else float("nan") for r in rows], "o-", label=label)
+    for cid, ls in zip(spec.get("references", []), ("--", ":", "-.")):
+        c = checks[cid]
+        ax.axhline(c["value"] * 1e6, color="gray", ls=ls, lw=0.8)
+        ax.text(x[-1], c["value"] * 1e6 + 1, f"{c['kind']}: {c['quantity']}, {c['value'] * 1e6:g} us", ha="right",
+                fontsize=7, color="dimgray")
+    ax.set_xticks(x, [r[0] for r in rows], fontsize=8)
+    ax.set_xlabel("variant")
     ax.set_ylabel("time [$\\mu$s]")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    png = os.path.join(fig_dir, "sensitivity_load_width.png")
+    png = os.path.join(fig_dir, "variants_" + res["name"] + ".png")
     fig.savefig(png, dpi=110)
     plt.close(fig)
     return png, rows
 
 
-def grid_counts():
-    rows = []
-    for label, L, W, dx, paper in PAPER_GRIDS:
-        nx, ny = round(L / dx), round(W / dx)
-        rows.append((label, paper, nx * ny, nx, ny, (nx + 2) * (ny + 2)))
-    return rows
+def grid_table(results):
+    """Every grid this pass ran (summary.json), with the paper's count for the same plate and dx."""
+    seen = {}
+    for res in results:
+        for name, s, _ in variants_of(res):
+            g = s.get("grid") if s else None
+            if g:
+                seen.setdefault((round(g["covers"][0], 9), round(g["covers"][1], 9), g["dx"], g["nx"], g["ny"], s["points"]),
+                                []).append(f"{res['name']}/{name}" if res["is_study"] else res["name"])
+    md = ["## Point counts: the grids of this pass and the paper's", "",
+          "Our grid is cell-centred, nx = round(L/dx) by ny = round(W/dx) points (docs/experiment-format.md); "
+          "the counts are the runs' own (summary.json `grid`, `points`). The paper's counts equal (nx + 2)(ny + 2): "
+          "a node grid with one more row and column on each side.", "",
+          "| points cover [mm] | dx [mm] | ours: nx x ny = points | (nx+2)(ny+2) | paper | runs |", "|---|---|---|---|---|---|"]
+    for (L, W, dx, nx, ny, pts), runs in sorted(seen.items()):
+        paper = next((c for pl, pw, pdx, c in PAPER_POINTS
+                      if round(pl / pdx) == nx and round(pw / pdx) == ny and abs(pdx - dx) <= 1e-9 * dx), None)
+        plus2 = (nx + 2) * (ny + 2)
+        md.append(f"| {L * 1e3:g} x {W * 1e3:g} | {dx * 1e3:.4g} | {nx} x {ny} = {pts} | {plus2} | "
+                  f"{'-' if paper is None else paper}{' = ours + ring' if paper == plus2 else ''} | "
+                  f"{', '.join(runs[:4])}{f' (+{len(runs) - 4})' if len(runs) > 4 else ''} |")
+    return md + [""]
 
 
 def write_report(args, results, report_dir, total_wall):
@@ -268,24 +297,20 @@ def write_report(args, results, report_dir, total_wall):
           f"Total wall time {total_wall:.0f} s on {os.cpu_count()} cores.", "",
           "Paper: *Peridynamic method with the composite weighted bond for FGMs* (ASEM19, 2019); "
           "the model, its sources and its assumptions: `docs/model.md`. Times in us, lengths in mm.", ""]
-    md += ["## Point counts: the paper's grids and ours", "",
-           "Our grid is cell-centred, nx = round(L/dx) by ny = round(W/dx) points (docs/experiment-format.md). "
-           "The paper's counts equal (nx + 2)(ny + 2): a node grid with one more row and column on each side.", "",
-           "| grid | paper | ours (nx x ny) | (nx+2)(ny+2) |", "|---|---|---|---|"]
-    for label, paper, ours, nx, ny, plus2 in grid_counts():
-        md.append(f"| {label} | {paper} | {ours} ({nx} x {ny}) | {plus2}{' = paper' if plus2 == paper else ''} |")
-    md.append("")
+    md += grid_table(results)
     for res in results:
         name = res["name"]
         title = res["doc"].get("study", res["doc"].get("experiment", {})).get("title", name)
         md += [f"## {name}: {title}", "", f"**Paper** ({res['entry']['section']}): {res['entry']['paper']}", ""]
         rows = variants_of(res)
-        md += ["**Ours:**", "", "| variant | points | steps | arrival | initiation | crack length at end | max tip speed [m/s] | wall [s] | status |",
+        md += ["**Ours:**", "", "| variant | points (nx x ny, dx) | steps | arrival | initiation | crack length at end | max tip speed [m/s] | wall [s] | status |",
                "|---|---|---|---|---|---|---|---|---|"]
         for vname, s, _ in rows:
             crack = s.get("crack") or {}
             spd = crack.get("max_speed")
-            md.append(f"| {vname} | {s.get('points', '-')} | {s.get('steps', '-')} | {us(first_arrival(s))} | "
+            g = s.get("grid")
+            pts = "-" if not g else f"{s['points']} ({g['nx']} x {g['ny']}, {g['dx'] * 1e3:.4g} mm)"
+            md.append(f"| {vname} | {pts} | {s.get('steps', '-')} | {us(first_arrival(s))} | "
                       f"{us(crack.get('initiation_time'))} | {mm(crack.get('length'))} | "
                       f"{'-' if spd is None else f'{spd:.0f}'} | {s.get('wall_time_s', 0):.1f} | {s.get('status', 'missing')} |")
         md += ["", f"Run time of the study: {res['wall']:.0f} s (exit code {res['rc']}).", ""]
@@ -302,16 +327,14 @@ def write_report(args, results, report_dir, total_wall):
                 if f.endswith(".png") and (f.startswith("damage_") or f.startswith("strain_energy") or f == "crack_history.png"):
                     shutil.copy(os.path.join(res["out"], f), fig_dir)
                     figs.append(f)
-        if name == "load_width_sensitivity":
-            png, srows = sensitivity_plot(res, fig_dir)
+        if "variant_plot" in res["entry"]:
+            png, _ = variant_plot(res, fig_dir)
             if png:
-                md += ["| impacted width [mm] | arrival | initiation |", "|---|---|---|"]
-                md += [f"| {w:.0f} | {us(a)} | {us(i)} |" for w, a, i in srows]
-                md.append("")
                 figs.insert(0, os.path.basename(png))
         for f in figs:
             md.append(f"![{f}](figures/{name}/{f})")
-        md += ["", "**Assumptions:**", ""] + [f"- {a}" for a in assumptions_of(res)] + [""]
+        md += ["", "**Assumptions** (as the experiment files state them, for their own settings; this pass's "
+               "grids and overrides are in the table above):", ""] + [f"- {a}" for a in assumptions_of(res)] + [""]
     text = "\n".join(md) + "\n"
     with open(os.path.join(report_dir, "index.md"), "w") as fh:
         fh.write(text)
