@@ -103,4 +103,7 @@ else()
   add_test(NAME xdmf_paraview COMMAND ${CMAKE_COMMAND} -E echo "pvbatch not found (Debian paraview, python3-paraview): skipped")
   set_tests_properties(xdmf_paraview PROPERTIES SKIP_REGULAR_EXPRESSION "skipped")
 endif()
-set_tests_properties(xdmf_layout xdmf_paraview PROPERTIES FIXTURES_REQUIRED output_fields LABELS output)
+# The h5py example of docs/output.md runs on it as written.
+add_test(NAME output_doc_example COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/output/run_doc_example.py
+         ${PROJECT_SOURCE_DIR}/docs/output.md ${PDLAB_FIELDS_RUN})
+set_tests_properties(xdmf_layout xdmf_paraview output_doc_example PROPERTIES FIXTURES_REQUIRED output_fields LABELS output)
