@@ -666,7 +666,7 @@ def figure_paths(data, run, checks, quick, fig_dir):
     xs = np.concatenate([P[:, 0] for v in order if data.paths(run, v) for P in data.paths(run, v)["paths"]]) * 1e3
     x0, x1 = xs.min() - 12, xs.max() + 12
     height = data.value(run, main, "grid.covers.1") * 1e3
-    width = 1.2 + 3.4 * (x1 - x0) / height  # the damage panel drawn to scale, 3.4 in high
+    width = max(4.5, 1.2 + 3.4 * (x1 - x0) / height)  # the damage panel drawn to scale, 3.4 in high
     fig, axes = plt.subplots(1, 2 if many else 1, figsize=(width + (4.5 if many else 0), 4.2), squeeze=False,
                              gridspec_kw={"width_ratios": [width, 4.5]} if many else None)
     a1 = axes[0, 0]
@@ -675,7 +675,7 @@ def figure_paths(data, run, checks, quick, fig_dir):
         a1.plot(P[:, 0] * 1e3, P[:, 1] * 1e3, "-o", color="w", ms=2, lw=1.2)
     snap = "" if t is None or abs(t - p["time"]) < 1e-9 else f" (damage at {t * 1e6:.0f} us)"
     name = run if main == run else f"{run}, {main}"
-    a1.set_title(f"{name}: damage and the run's crack paths (white), t = {p['time'] * 1e6:.0f} us{snap}", fontsize=9)
+    a1.set_title(f"{name}\ndamage and the run's crack paths (white), t = {p['time'] * 1e6:.0f} us{snap}", fontsize=9)
     draw_guides(a1, checks)
     if many:
         a2 = axes[0, 1]
@@ -688,11 +688,12 @@ def figure_paths(data, run, checks, quick, fig_dir):
                 lines[0].set_label(v)
         draw_guides(a2, checks)
         a2.set_title(f"crack paths of the {len(order)} variants", fontsize=9)
+        a2.set_xlim(xs.min() - 6, xs.max() + 6)
         a2.grid(alpha=0.3)
         a2.legend(fontsize=7)
         a2.set_ylim(a1.get_ylim())
+    a1.set_xlim(x0, x1)
     for a in axes[0]:
-        a.set_xlim(x0, x1)
         a.set_xlabel("x [mm]")
         a.set_ylabel("y [mm]")
     fig.tight_layout()
