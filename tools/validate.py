@@ -28,6 +28,7 @@ import math
 import os
 import re
 import sys
+import tomllib
 import time
 import types
 
@@ -517,7 +518,10 @@ def check_summary(data, check):
     `unit` (us, mm, m/s, deg, ...) only formats the numbers."""
     run, v, key, unit = check["run"], check.get("variant"), check["key"], check.get("unit", "")
     ours = data.value(run, v, key, before_stop=False)
-    ref, tol = check["value"], check["tolerance"]
+    ref, tol = check["value"], grid_tolerance(data, check, v)
+    if tol is None:  # "horizon" or "dx" of a run that did not complete
+        txt, ok = absent(data, run, v)
+        return [row(check, format_number(ref, unit), txt, "-", str(check["tolerance"]), ok)]
     tol_txt = f"±{format_number(tol, unit)}"
     if not isinstance(ours, (int, float)) or isinstance(ours, bool):
         txt, ok = absent(data, run, v)
@@ -874,7 +878,11 @@ def main():
     out_root = args.out or os.path.join("out", "validate_quick" if args.quick else "validate")
     report = args.report or (os.path.join(out_root, "report.md") if args.quick
                              else os.path.join(ROOT, "validation", "report.md"))
-    ref = reproduce.load_toml(REFERENCE)
+    try:
+        ref = reproduce.load_toml(REFERENCE)
+    except tomllib.TOMLDecodeError as e:
+        print(f"pdlab validate: {REFERENCE}: not valid TOML: {e}", file=sys.stderr)
+        return EXIT_BAD_REFERENCE
     checks = ref.get("check", [])
     try:
         validate_checks(checks)
