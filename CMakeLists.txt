@@ -28,6 +28,13 @@ find_package(fmt REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
+# MPI domain decomposition (docs/scaling.md): `mpirun -np N pdlab run FILE`. The same binary runs
+# one process, with no MPI start-up, when no MPI launcher started it (comm.hpp).
+find_package(MPI COMPONENTS C QUIET)
+option(PDLAB_MPI "Build the MPI domain decomposition (OpenMPI)" ${MPI_C_FOUND})
+if(PDLAB_MPI)
+  find_package(MPI REQUIRED COMPONENTS C)
+endif()
 
 add_compile_options(-Wall -Wextra)
 include(GNUInstallDirs)
@@ -45,7 +52,7 @@ set_target_properties(pdlab_core PROPERTIES OUTPUT_NAME pdlab EXPORT_NAME pdlab)
 # updates alike whether folded into the bond pass (bond_based.cpp) or not (system.cpp): no
 # implicit FMA contraction.
 set_source_files_properties(models/rhs/bond_kernels.cpp models/rhs/bond_based.cpp framework/src/system.cpp
-                            PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+                            framework/src/system_decomposed.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 target_include_directories(pdlab_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/framework/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
@@ -58,6 +65,10 @@ target_link_libraries(pdlab_core PUBLIC
   tomlplusplus::tomlplusplus fmt::fmt nlohmann_json::nlohmann_json
   OpenMP::OpenMP_CXX Eigen3::Eigen
   PRIVATE SUNDIALS::arkode SUNDIALS::nvecserial hdf5::hdf5 ${CMAKE_DL_LIBS})
+if(PDLAB_MPI)
+  target_link_libraries(pdlab_core PRIVATE MPI::MPI_C)
+  target_compile_definitions(pdlab_core PRIVATE PDLAB_MPI=1)
+endif()
 
 # --- the command line: main.cpp dispatches to one file per command ---
 file(GLOB PDLAB_CLI_SOURCES CONFIGURE_DEPENDS tools/pdlab/*.cpp)

@@ -14,6 +14,7 @@ PACKAGES=(
   libhdf5-dev hdf5-tools # field output (HDF5 1.10, C API) and h5dump for its tests
   nlohmann-json3-dev     # summary.json, sweep indexes
   doctest-dev            # tests
+  libopenmpi-dev openmpi-bin  # MPI domain decomposition: mpirun -np N pdlab run (docs/scaling.md)
   libbenchmark-dev       # pdlab bench (Google Benchmark)
   python3 python3-matplotlib python3-h5py python3-numpy  # the pictures
   python3-markdown       # report/index.html from report/index.md (pdlab reproduce)

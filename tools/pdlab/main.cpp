@@ -17,6 +17,7 @@
 #include <fmt/core.h>
 
 #include "commands.hpp"
+#include "pdlab/comm.hpp"
 #include "pdlab/error.hpp"
 #include "pdlab/plugin_loader.hpp"
 #include "pdlab/plugins.hpp"
@@ -42,18 +43,23 @@ int dispatch(const cli::Command& c, const std::vector<std::string>& plugin_files
     load_plugins(plugin_files);
     return c.run();
   } catch (const InputError& e) {
-    fmt::print(stderr, "pdlab: error: {}\n", e.what());
+    // Bad input is found alike on every rank of an MPI run: one line, from rank 0.
+    if (comm::root()) fmt::print(stderr, "pdlab: error: {}\n", e.what());
     return kExitInput;
   } catch (const std::exception& e) {
-    fmt::print(stderr, "pdlab: error: {}\n", e.what());
-    return kExitFailure;
+    if (comm::size() == 1) {
+      fmt::print(stderr, "pdlab: error: {}\n", e.what());
+      return kExitFailure;
+    }
+    // A failure of one rank would leave the others waiting: it ends them all.
+    fmt::print(stderr, "pdlab: error (rank {}): {}\n", comm::rank(), e.what());
+    comm::abort(kExitFailure);
   }
 }
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  default_passive_wait(argv);
+static int cli_main(int argc, char** argv) {
   register_builtin_plugins();
   CLI::App app{"pdlab: peridynamic simulation of dynamic fracture in functionally graded materials"};
   app.require_subcommand(1);
@@ -77,4 +83,13 @@ int main(int argc, char** argv) {
   for (const auto& c : commands)
     if (c.app->parsed()) return dispatch(c, plugin_files);
   return kExitOk;
+}
+
+// Under mpirun (and only there) MPI starts before the command line is read (comm.hpp).
+int main(int argc, char** argv) {
+  default_passive_wait(argv);
+  comm::start(&argc, &argv);
+  const int rc = cli_main(argc, argv);
+  comm::stop();
+  return rc;
 }
