@@ -10,6 +10,7 @@
 
 #include <fmt/core.h>
 
+#include "pdlab/comm.hpp"
 #include "pdlab/error.hpp"
 #include "pdlab/finite.hpp"
 #include "pdlab/integrator.hpp"
@@ -54,6 +55,7 @@ System::System(const ExperimentConfig& cfg) : cfg_(cfg) {
   horizon = cfg.discretization.horizon;
   build_grid();
   build_material();
+  decompose();  // one rank's part of the plate under mpirun (system_decomposed.cpp)
   build_bonds();
   cut_precracks();
   mark_unbreakable();
@@ -108,6 +110,10 @@ void System::build_bonds() {
   BondFamily& B = bonds;
   B.offset.assign(P.n + 1, 0);
   for (size_t i = 0; i < P.n; ++i) {
+    if (decomp && !decomp->owns(i)) {  // a ghost: no family of its own
+      B.offset[i + 1] = static_cast<uint32_t>(B.nbr.size());
+      continue;
+    }
     for (uint32_t k = fam.offset[i]; k < fam.offset[i + 1]; ++k) {
       const uint32_t j = fam.nbr[k];
       const double r = std::hypot(P.x[j] - P.x[i], P.y[j] - P.y[i]);
@@ -127,7 +133,7 @@ void System::build_bonds() {
       const uint32_t j = B.nbr[k];
       auto first = B.nbr.begin() + B.offset[j], last = B.nbr.begin() + B.offset[j + 1];
       auto it = std::lower_bound(first, last, static_cast<uint32_t>(i));
-      B.twin[k] = static_cast<uint32_t>(it - B.nbr.begin());
+      B.twin[k] = it != last && *it == i ? static_cast<uint32_t>(it - B.nbr.begin()) : BondFamily::kNoTwin;
     }
   B.broken.assign(nb, 0);
   B.breakable.assign(nb, 1);
@@ -144,14 +150,17 @@ void System::cut_precracks() {
   for (const auto& c : cfg_.cracks) {
     // Each pair is tested once (i < j) and removed with its twin: where a crack end lies on a
     // bond line, the crossing test's round-off depends on the bond's direction, and testing both
-    // directions could remove i -> j but keep j -> i (unbalanced forces).
+    // directions could remove i -> j but keep j -> i (unbalanced forces). A bond whose twin is
+    // not held (decomposition.hpp) is tested alone, in the same direction, from its lower end.
     for (size_t i = 0; i < P.n; ++i)
       for (uint32_t k = B.offset[i]; k < B.offset[i + 1]; ++k) {
-        const uint32_t j = B.nbr[k];
-        if (j > i && !B.broken[k] &&
-            segments_cross(c.from[0], c.from[1], c.to[0], c.to[1], P.x[i], P.y[i], P.x[j], P.y[j])) {
-          B.broken[k] = B.broken[B.twin[k]] = 1;
-          precrack_bonds += 2;
+        const uint32_t j = B.nbr[k], tw = B.twin[k];
+        const size_t lo = std::min<size_t>(i, j), hi = std::max<size_t>(i, j);
+        if ((j > i || tw == BondFamily::kNoTwin) && !B.broken[k] &&
+            segments_cross(c.from[0], c.from[1], c.to[0], c.to[1], P.x[lo], P.y[lo], P.x[hi], P.y[hi])) {
+          B.broken[k] = 1;
+          ++precrack_bonds;
+          if (tw != BondFamily::kNoTwin) B.broken[tw] = 1, ++precrack_bonds;
         }
       }
     // A crack end is a tip unless it lies within half a spacing of the plate's edge (a mouth).
@@ -190,6 +199,9 @@ void System::setup_model() {
   rule = make_plugin<BondRule>(cfg_.model.bond, cfg_.model.bond_params, cfg_.file);
   failure = make_plugin<BondFailure>(cfg_.model.failure, cfg_.model.failure_params, cfg_.file);
   rhs_model = make_plugin<RightHandSide>(cfg_.model.rhs, cfg_.model.rhs_params, cfg_.file);
+  if (decomp && rhs_model->capabilities().precompute)  // its pass would need a second exchange
+    throw InputError(cfg_.file, 0, "model.rhs",
+                     fmt::format("expected a model without a precompute pass in a run over MPI ranks ('{}' has one)", cfg_.model.rhs));
   rhs_model->setup({points, bonds, horizon, *material, *kernel, *rule, *failure});
 }
 
@@ -202,13 +214,14 @@ void System::bonds_changed() {
 // Each [[load]]'s plugin selects its points. Two motion loads may not prescribe the same
 // component of one point.
 void System::build_loads() {
-  std::vector<uint8_t> held(points.n, 0);
+  const Points& G = grid();  // decomposed: the whole plate's points, then mapped to the held ones
+  std::vector<uint8_t> held(G.n, 0);
   for (size_t l = 0; l < cfg_.loads.size(); ++l) {
     const LoadSpec& spec = cfg_.loads[l];
     LoadSlot slot;
     slot.load = make_plugin<Load>(spec.kind, spec.params, cfg_.file);
     const std::string key = fmt::format("load[{}]", l);
-    slot.idx = slot.load->select({points, cfg_, spec, key});
+    slot.idx = slot.load->select({G, cfg_, spec, key});
     slot.prescribed = slot.load->prescribed();
     if (slot.prescribed) {
       slot.reaction.assign(2 * slot.idx.size(), 0.0);
@@ -217,7 +230,7 @@ void System::build_loads() {
           throw InputError(cfg_.file, spec.line, key,
                            fmt::format("prescribes the motion of the point at ({:.6g}, {:.6g}) m that an earlier load "
                                        "prescribes too: give each point's component one motion load",
-                                       points.x[i], points.y[i]));
+                                       G.x[i], G.y[i]));
         held[i] |= slot.prescribed;
       }
     }
@@ -226,6 +239,7 @@ void System::build_loads() {
   }
   std::sort(load_points_.begin(), load_points_.end());
   load_points_.erase(std::unique(load_points_.begin(), load_points_.end()), load_points_.end());
+  if (decomp) map_loads_to_local();
   v_half_.resize(2 * load_points_.size());
 }
 
@@ -245,7 +259,7 @@ double System::stable_dt() const {
   double dt = std::numeric_limits<double>::infinity();
   for (size_t i = 0; i < points.n; ++i)
     if (ksum[i] > 0) dt = std::min(dt, std::sqrt(2.0 * points.rho[i] / ksum[i]));
-  return dt;
+  return comm::min(dt);  // ghosts have no bonds (ksum 0)
 }
 
 size_t System::model_evaluation(double t, const double* u, double* a, bool breaking) {
@@ -269,6 +283,7 @@ size_t System::model_evaluation(double t, const double* u, double* a, bool break
 
 void System::acceleration(double t, const double* u, double* a) {
   const ScopeTimer timer{model_seconds};
+  if (decomp) exchange_halo(const_cast<double*>(u));  // the integrator's own state (velocity Verlet)
   ++rhs_evaluations;
   evaluation_without_energy();
   model_evaluation(t, u, a, false);
@@ -326,12 +341,17 @@ void System::enforce_motion(double t) {
       for (int c = 0; c < 2; ++c) {
         if (!(L.prescribed >> c & 1)) continue;
         const size_t k = 2 * i + c;
-        impulse_work_ += 0.5 * m * (act.v[c] * act.v[c] - vv[k] * vv[k]);
+        const double w = 0.5 * m * (act.v[c] * act.v[c] - vv[k] * vv[k]);
+        if (!decomp)
+          impulse_work_ += w;
+        else if (decomp->owns(i))
+          impulse_terms_.push_back(w);
         uu[k] = act.u[c];
         vv[k] = act.v[c];
       }
     }
   }
+  if (decomp) decomposed_impulse();
 }
 
 void System::step_accepted(long step, double t) {
@@ -341,6 +361,7 @@ void System::step_accepted(long step, double t) {
 
 void System::break_and_accelerate(double t, const double* u, double* a) {
   const ScopeTimer timer{model_seconds};
+  if (decomp) exchange_halo(const_cast<double*>(u));
   ++rhs_evaluations;
   evaluation_without_energy();
   model_evaluation(t, u, a, cfg_.model.fracture);
@@ -352,7 +373,7 @@ void System::break_and_accelerate(double t, const double* u, double* a) {
 }
 
 bool System::fused_verlet_step(double t1, double kick0, double drift, double kick1, double* a) {
-  if (!rhs_model->capabilities().fused_verlet) return false;
+  if (!rhs_model->capabilities().fused_verlet || decomp) return false;  // decomposed: the halo comes between drift and force
   const ScopeTimer timer{model_seconds};
   ++rhs_evaluations;
   evaluation_without_energy();
@@ -395,6 +416,7 @@ void System::record_breaks(double t, size_t nb, bool tip) {
 size_t System::break_bonds(double t, const double* u) {
   const ScopeTimer timer{model_seconds};
   if (!cfg_.model.fracture) return 0;
+  if (decomp) exchange_halo(const_cast<double*>(u));
   evaluation_without_energy();
   bool tip = false;
   const size_t nb = rhs_model->break_bonds(u, near_tip, &tip);
@@ -435,22 +457,27 @@ void System::strain_energy_density(std::vector<double>& W) const {
   rhs_model->strain_energy_density(u(), W.data());
 }
 
+// Energies: sums over the points in index order, continued from rank to rank where decomposed
+// (comm::ordered_sum), so bit for bit the one-process sums.
 double System::kinetic_energy() const {
   const double* vv = v();
-  double e = 0;
-  for (size_t i = 0; i < points.n; ++i)
-    e += 0.5 * points.rho[i] * points.vol[i] * (vv[2 * i] * vv[2 * i] + vv[2 * i + 1] * vv[2 * i + 1]);
-  return e;
+  return comm::ordered_sum([&](double e) {
+    for (size_t i = owned_begin(); i < owned_end(); ++i)
+      e += 0.5 * points.rho[i] * points.vol[i] * (vv[2 * i] * vv[2 * i] + vv[2 * i + 1] * vv[2 * i + 1]);
+    return e;
+  });
 }
 
 double System::strain_energy() const {
   if (!energy_valid_) rhs_model->strain_energy_density(u(), energy_W_.data());
-  double e = 0;
-  for (size_t i = 0; i < points.n; ++i) e += energy_W_[i] * points.vol[i];
-  return e;
+  return comm::ordered_sum([&](double e) {
+    for (size_t i = owned_begin(); i < owned_end(); ++i) e += energy_W_[i] * points.vol[i];
+    return e;
+  });
 }
 
 double System::load_power(double t, const double* vv) const {
+  if (decomp) return decomposed_load_power(t, vv);
   double p = 0;
   for (const auto& L : loads) {
     if (L.prescribed) {

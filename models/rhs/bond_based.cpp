@@ -56,18 +56,22 @@ public:
     const double d = ctx.horizon, h = P.thickness;
     const bool mid = ctx.rule.needs_midpoint();
     for (size_t i = 0; i < P.n; ++i) {
-      const MaterialProps a{P.E[i], P.rho[i], P.G0[i]};
       for (uint32_t k = B.offset[i]; k < B.offset[i + 1]; ++k) {
         const uint32_t j = B.nbr[k];
-        if (j < i) continue;  // each pair once; the twin gets identical constants
-        const MaterialProps b{P.E[j], P.rho[j], P.G0[j]};
-        const MaterialProps m = mid ? ctx.material.at(0.5 * (P.x[i] + P.x[j]), 0.5 * (P.y[i] + P.y[j])) : a;
+        // Each pair once, from its lower end; the twin gets identical constants. A bond whose twin
+        // is not held (a ghost's, decomposition.hpp) gets the same ones from its pair's lower end.
+        if (j < i && B.twin[k] != BondFamily::kNoTwin) continue;
+        const size_t lo = std::min<size_t>(i, j), hi = std::max<size_t>(i, j);
+        const MaterialProps a{P.E[lo], P.rho[lo], P.G0[lo]};
+        const MaterialProps b{P.E[hi], P.rho[hi], P.G0[hi]};
+        const MaterialProps m = mid ? ctx.material.at(0.5 * (P.x[lo] + P.x[hi]), 0.5 * (P.y[lo] + P.y[hi])) : a;
         const BondProps bp = ctx.rule.combine(a, b, m);
         const double c = micromodulus_c0(mom, bp.E, d, h) * ctx.kernel.shape(std::min(B.len[k] / d, 1.0));
         const double s0 = ctx.failure.critical_stretch({bp.E, bp.G0, B.len[k], d, critical_stretch(mom, bp.E, bp.G0, d)});
         const double rc = B.len[k] * (1.0 + s0);
         const double rc2 = B.breakable[k] ? rc * rc : std::numeric_limits<double>::infinity();
         for (uint32_t kk : {k, B.twin[k]}) {
+          if (kk == BondFamily::kNoTwin) continue;
           const uint32_t other = kk == k ? j : static_cast<uint32_t>(i);
           cv_[kk] = c * B.beta[kk] * P.vol[other];
           kf_d_[kk] = B.broken[kk] ? 0.0 : cv_[kk] / B.len[kk];
@@ -385,6 +389,7 @@ private:
     centre_ = 0;
     for (uint32_t i = 1; i < n; ++i)
       if (std::hypot(P.x[i] - mx, P.y[i] - my) < std::hypot(P.x[centre_] - mx, P.y[centre_] - my)) centre_ = i;
+    if (P.anchor != SIZE_MAX) centre_ = static_cast<uint32_t>(P.anchor);  // the whole plate's (model.hpp)
     ux_.assign(n + L, 0.0f);
     uy_.assign(n + L, 0.0f);
     R_ = {};

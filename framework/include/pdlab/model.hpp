@@ -20,6 +20,10 @@ struct Points {
   std::vector<double> rho;    // density [kg/m^3]
   std::vector<double> E;      // Young's modulus [Pa]
   std::vector<double> G0;     // fracture energy [J/m^2]
+  // The point a model may take displacements relative to (bond_based's float copy of u - u_c):
+  // the whole plate's point nearest its centroid. Set where these points are one rank's part of
+  // a decomposed plate (decomposition.hpp); SIZE_MAX: the model finds it among these points.
+  size_t anchor = SIZE_MAX;
   size_t index(int i, int j) const { return static_cast<size_t>(j) * nx + i; }
 };
 
@@ -28,6 +32,9 @@ struct Points {
 // every constant a right-hand side derives from it (force constants, break thresholds, float
 // copies) is that model's own (plugins.hpp). Twins always break together.
 struct BondFamily {
+  // The twin of a bond whose twin is not held here: its other end is a ghost point of one rank's
+  // part of a decomposed plate (decomposition.hpp), whose family is empty.
+  static constexpr uint32_t kNoTwin = UINT32_MAX;
   std::vector<uint32_t> offset;  // n + 1
   std::vector<uint32_t> nbr;     // j of each bond
   std::vector<uint32_t> twin;    // index of j->i

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "pdlab/config.hpp"
+#include "pdlab/decomposition.hpp"
 #include "pdlab/material.hpp"
 #include "pdlab/model.hpp"
 #include "pdlab/plugins.hpp"
@@ -112,8 +113,38 @@ public:
   // the model and the point updates folded into it. The rest of a run's stepping is the
   // framework's (loads' power, observers, samples, output). Two clock reads per call.
   double model_seconds = 0;
+  // Of model_seconds, the wall time spent in exchange_halo (decomposed runs) [s].
+  double halo_seconds = 0;
   size_t broken_directed = 0;  // by fracture (not pre-cracks)
   std::optional<double> initiation_time;
+
+  // --- MPI domain decomposition (decomposition.hpp, comm.hpp) ---
+  // This rank's part of a plate decomposed over two or more MPI ranks; nullopt on one process.
+  // Where set, `points`, `bonds` and `state` are the held points' (owned ones and ghosts); the
+  // ghosts' families are empty, their state is a copy of their owners', and every quantity of the
+  // whole plate (energies, counts, the stable step, the loads' power) is reduced over the ranks
+  // in the order one process sums it. Directed bonds whose twin lies in a ghost's (empty) row
+  // have twin = BondFamily::kNoTwin.
+  std::optional<Decomposition> decomp;
+  // The whole plate's grid and material (every rank holds it); on one process, `points`.
+  const Points& grid() const { return decomp ? grid_ : points; }
+  size_t owned_begin() const { return decomp ? decomp->owned_begin : 0; }
+  size_t owned_end() const { return decomp ? decomp->owned_end : points.n; }
+  // The ghosts' displacements (and the anchor's) in u from their owners' (all ranks at once).
+  void exchange_halo(double* u);
+  // The loaded points of the whole plate (global indices, sorted); on one process loaded_points().
+  const std::vector<uint32_t>& grid_loaded_points() const { return decomp ? grid_load_points_ : load_points_; }
+  // Global sums over ranks of the owned points' counts: points, directed bonds, pre-cut bonds,
+  // bonds broken by fracture. On one process the local counts.
+  size_t total_points() const;
+  size_t total_directed_bonds() const;
+  size_t total_precrack_bonds() const;
+  size_t total_broken_directed() const;
+  // The earliest initiation time of all ranks.
+  std::optional<double> global_initiation_time() const;
+  // The damage field of the whole plate on rank 0, in grid order (empty on the other ranks);
+  // damage() on one process.
+  std::vector<double> grid_damage();
 
   // --- fields (computed on demand) ---
   // Damage per point, 1 - sum of intact wv / sum of all wv. Kept up to date from the rows that
@@ -132,6 +163,15 @@ public:
   double load_power(double t, const double* v) const;
 
 private:
+  void decompose();
+  void map_loads_to_local();
+  double decomposed_load_power(double t, const double* v) const;
+  void decomposed_impulse();
+  Points grid_;
+  std::vector<uint32_t> grid_load_points_;
+  std::vector<double> impulse_terms_;   // decomposed: this step's impulse work of the owned points
+  std::vector<uint64_t> load_owned_;    // decomposed: owned points of load L on rank r at [r * loads + L]
+  mutable std::vector<double> power_terms_;
   void build_grid();
   void build_material();
   void build_bonds();

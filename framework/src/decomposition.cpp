@@ -1,0 +1,77 @@
+// Strips of grid rows over MPI ranks (decomposition.hpp).
+#include "pdlab/decomposition.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include <fmt/core.h>
+
+namespace pdlab {
+
+size_t anchor_point(const Points& P) {
+  const uint32_t n = static_cast<uint32_t>(P.n);
+  double mx = 0, my = 0;
+  for (uint32_t i = 0; i < n; ++i) mx += P.x[i], my += P.y[i];
+  mx /= std::max(1u, n), my /= std::max(1u, n);
+  uint32_t c = 0;
+  for (uint32_t i = 1; i < n; ++i)
+    if (std::hypot(P.x[i] - mx, P.y[i] - my) < std::hypot(P.x[c] - mx, P.y[c] - my)) c = i;
+  return c;
+}
+
+Decomposition make_strips(int nx, int ny, int halo_rows, int rank, int ranks, size_t anchor_global) {
+  if (ranks > ny) throw std::invalid_argument(fmt::format("{} ranks for {} grid rows", ranks, ny));
+  Decomposition d;
+  d.rank = rank, d.ranks = ranks, d.nx = nx, d.ny = ny, d.halo_rows = halo_rows;
+  d.row_start.resize(static_cast<size_t>(ranks) + 1);
+  for (int r = 0; r <= ranks; ++r)
+    d.row_start[static_cast<size_t>(r)] = static_cast<int>(static_cast<long>(r) * ny / ranks);
+  const auto own0 = [&](int r) { return d.row_start[static_cast<size_t>(r)]; };
+  const auto own1 = [&](int r) { return d.row_start[static_cast<size_t>(r) + 1]; };
+  const auto held0 = [&](int r) { return std::max(0, own0(r) - halo_rows); };
+  const auto held1 = [&](int r) { return std::min(ny, own1(r) + halo_rows); };
+  d.held_row0 = held0(rank), d.held_row1 = held1(rank);
+  const size_t w = static_cast<size_t>(nx);
+  d.first = static_cast<size_t>(d.held_row0) * w;
+  d.held = static_cast<size_t>(d.held_row1 - d.held_row0) * w;
+  d.owned_begin = static_cast<size_t>(own0(rank) - d.held_row0) * w;
+  d.owned_end = static_cast<size_t>(own1(rank) - d.held_row0) * w;
+  // Rows of one rank that another holds as ghosts: the intersection of the one's owned rows
+  // with the other's held rows (one interval), in local points of the rank that sends or receives.
+  for (int q = 0; q < ranks; ++q) {
+    if (q == rank) continue;
+    const int s0 = std::max(own0(rank), held0(q)), s1 = std::min(own1(rank), held1(q));
+    if (s0 < s1)
+      d.sends.push_back({q, static_cast<size_t>(s0 - d.held_row0) * w, static_cast<size_t>(s1 - s0) * w});
+    const int r0 = std::max(own0(q), d.held_row0), r1 = std::min(own1(q), d.held_row1);
+    if (r0 < r1)
+      d.receives.push_back({q, static_cast<size_t>(r0 - d.held_row0) * w, static_cast<size_t>(r1 - r0) * w});
+  }
+  d.anchor_global = anchor_global;
+  const int arow = static_cast<int>(anchor_global / w);
+  for (int r = 0; r < ranks; ++r)
+    if (arow >= own0(r) && arow < own1(r)) d.anchor_owner = r;
+  if (const auto l = d.held_local(anchor_global)) {
+    d.anchor_local = *l;
+  } else {
+    d.anchor_appended = true;
+    d.anchor_local = d.held;
+  }
+  return d;
+}
+
+Points held_points(const Points& G, const Decomposition& d) {
+  Points P;
+  P.nx = G.nx, P.ny = G.ny, P.dx = G.dx, P.thickness = G.thickness;
+  P.n = d.points();
+  const auto take = [&](const std::vector<double>& from, std::vector<double>& to) {
+    to.resize(P.n);
+    for (size_t i = 0; i < P.n; ++i) to[i] = from[d.global_of(i)];
+  };
+  take(G.x, P.x), take(G.y, P.y), take(G.vol, P.vol), take(G.rho, P.rho), take(G.E, P.E), take(G.G0, P.G0);
+  P.anchor = d.anchor_local;
+  return P;
+}
+
+}  // namespace pdlab

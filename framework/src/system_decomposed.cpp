@@ -1,0 +1,159 @@
+// The System's part in a run over MPI ranks (system.hpp, decomposition.hpp, comm.hpp): the
+// strips, the loads' points mapped to the held ones, the halo exchange, and the sums of the whole
+// plate, each in the order one process takes it, so that results are bit for bit the same on
+// any number of ranks.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <optional>
+
+#include <fmt/core.h>
+
+#include "pdlab/comm.hpp"
+#include "pdlab/error.hpp"
+#include "pdlab/neighbors.hpp"
+#include "pdlab/system.hpp"
+
+namespace pdlab {
+
+// Under mpirun with two or more ranks: this rank's strip of the grid built so far (build_grid,
+// build_material), the whole plate's kept as grid_.
+void System::decompose() {
+  if (comm::size() < 2) return;
+  const int ranks = comm::size();
+  if (cfg_.time.integrator != "velocity_verlet")
+    throw InputError(cfg_.file, 0, "time.integrator",
+                     fmt::format("expected velocity_verlet in a run over {} MPI ranks ('{}' runs on one process only)", ranks,
+                                 cfg_.time.integrator));
+  if (ranks > points.ny)
+    throw InputError(cfg_.file, 0, "discretization.dx",
+                     fmt::format("expected at least one grid row per MPI rank: {} ranks, {} rows", ranks, points.ny));
+  const double radius = search_radius(horizon, points.dx, cfg_.discretization.partial_volume);
+  const int halo = static_cast<int>(std::floor(radius / points.dx));  // rows of points within the radius
+  grid_ = std::move(points);
+  decomp = make_strips(grid_.nx, grid_.ny, halo, comm::rank(), ranks, anchor_point(grid_));
+  points = held_points(grid_, *decomp);
+}
+
+// The loads selected their points on the whole plate (build_loads): each keeps its held ones,
+// in local indices and in the same (ascending) order; the owned counts of every load on every
+// rank order the loads' sums (decomposed_load_power).
+void System::map_loads_to_local() {
+  const Decomposition& d = *decomp;
+  grid_load_points_ = load_points_;
+  load_points_.clear();
+  std::vector<uint64_t> owned(loads.size(), 0);
+  for (size_t l = 0; l < loads.size(); ++l) {
+    LoadSlot& L = loads[l];
+    std::vector<uint32_t> local;
+    for (uint32_t g : L.idx)
+      if (const auto i = d.held_local(g)) {
+        local.push_back(static_cast<uint32_t>(*i));
+        owned[l] += d.owns(*i);
+      }
+    L.idx = std::move(local);
+    if (L.prescribed) L.reaction.assign(2 * L.idx.size(), 0.0);
+    load_points_.insert(load_points_.end(), L.idx.begin(), L.idx.end());
+  }
+  std::sort(load_points_.begin(), load_points_.end());
+  load_points_.erase(std::unique(load_points_.begin(), load_points_.end()), load_points_.end());
+  load_owned_ = comm::all_gather(owned);
+}
+
+void System::exchange_halo(double* u) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const Decomposition& d = *decomp;
+  static thread_local std::vector<comm::Transfer> sends, receives;
+  sends.clear(), receives.clear();
+  for (const auto& s : d.sends) sends.push_back({s.peer, u + 2 * s.begin, 2 * s.count});
+  for (const auto& r : d.receives) receives.push_back({r.peer, u + 2 * r.begin, 2 * r.count});
+  comm::exchange(sends, receives);
+  double a[2] = {u[2 * d.anchor_local], u[2 * d.anchor_local + 1]};
+  comm::broadcast(a, 2, d.anchor_owner);
+  u[2 * d.anchor_local] = a[0], u[2 * d.anchor_local + 1] = a[1];
+  halo_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+namespace {
+// terms: every rank's terms, rank after rank, each rank's load after load, counts[r][l] terms
+// (count(r, l)). Their sum load after load, each load's over the ranks in order, from `acc`: the
+// order of one process's loop over each load's (ascending) points.
+template <class Count>
+double by_load(const std::vector<double>& terms, int ranks, size_t loads, Count count, double acc) {
+  std::vector<size_t> start(static_cast<size_t>(ranks) * loads + 1, 0);
+  for (int r = 0; r < ranks; ++r)
+    for (size_t l = 0; l < loads; ++l) {
+      const size_t k = static_cast<size_t>(r) * loads + l;
+      start[k + 1] = start[k] + count(r, l);
+    }
+  for (size_t l = 0; l < loads; ++l)
+    for (int r = 0; r < ranks; ++r) {
+      const size_t k = static_cast<size_t>(r) * loads + l;
+      for (size_t q = start[k]; q < start[k + 1]; ++q) acc += terms[q];
+    }
+  return acc;
+}
+}  // namespace
+
+// load_power's terms of the owned points, gathered on every rank and summed in its order.
+double System::decomposed_load_power(double t, const double* vv) const {
+  const Decomposition& d = *decomp;
+  power_terms_.clear();
+  for (const auto& L : loads) {
+    if (L.prescribed) {
+      for (size_t q = 0; q < L.idx.size(); ++q)
+        if (d.owns(L.idx[q]))
+          for (int c = 0; c < 2; ++c) power_terms_.push_back(L.reaction[2 * q + c] * vv[2 * L.idx[q] + c]);
+      continue;
+    }
+    const Load::Action act = L.load->at(t);
+    for (uint32_t i : L.idx)
+      if (d.owns(i)) power_terms_.push_back(act.factor * points.vol[i] * (act.force[0] * vv[2 * i] + act.force[1] * vv[2 * i + 1]));
+  }
+  const std::vector<double> all = comm::all_gather(power_terms_);
+  const size_t nl = loads.size();
+  return by_load(all, d.ranks, nl, [&](int r, size_t l) {
+    return static_cast<size_t>(load_owned_[static_cast<size_t>(r) * nl + l]) * (loads[l].prescribed ? 2 : 1);
+  }, 0.0);
+}
+
+// enforce_motion's impulse work of the owned points, added in one process's order.
+void System::decomposed_impulse() {
+  const std::vector<double> all = comm::all_gather(impulse_terms_);
+  impulse_terms_.clear();
+  const size_t nl = loads.size();
+  impulse_work_ = by_load(all, decomp->ranks, nl, [&](int r, size_t l) {
+    const int comps = (loads[l].prescribed & 1) + (loads[l].prescribed >> 1 & 1);
+    return static_cast<size_t>(load_owned_[static_cast<size_t>(r) * nl + l]) * static_cast<size_t>(comps);
+  }, impulse_work_);
+}
+
+size_t System::total_points() const { return comm::sum(static_cast<uint64_t>(owned_end() - owned_begin())); }
+size_t System::total_directed_bonds() const { return comm::sum(static_cast<uint64_t>(bonds.size())); }
+size_t System::total_precrack_bonds() const { return comm::sum(static_cast<uint64_t>(precrack_bonds)); }
+size_t System::total_broken_directed() const { return comm::sum(static_cast<uint64_t>(broken_directed)); }
+
+std::optional<double> System::global_initiation_time() const {
+  const double inf = std::numeric_limits<double>::infinity();
+  const double t = comm::min(initiation_time ? *initiation_time : inf);
+  return t < inf ? std::optional<double>(t) : std::nullopt;
+}
+
+// The owned points' non-zero damage, gathered on rank 0 by index.
+std::vector<double> System::grid_damage() {
+  const std::vector<double>& D = damage();
+  if (!decomp) return D;
+  std::vector<double> val;
+  std::vector<uint64_t> idx;
+  for (size_t i = owned_begin(); i < owned_end(); ++i)
+    if (D[i] != 0) val.push_back(D[i]), idx.push_back(decomp->global_of(i));
+  const std::vector<double> all_val = comm::gather_to_root(val);
+  const std::vector<uint64_t> all_idx = comm::gather_to_root(idx);
+  if (!comm::root()) return {};
+  std::vector<double> G(grid_.n, 0.0);
+  for (size_t k = 0; k < all_idx.size(); ++k) G[all_idx[k]] = all_val[k];
+  return G;
+}
+
+}  // namespace pdlab
