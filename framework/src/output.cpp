@@ -16,6 +16,8 @@
 #include <fmt/core.h>
 #include <hdf5.h>
 
+#include "pdlab/comm.hpp"
+
 namespace pdlab {
 
 void write_file_atomic(const std::string& path, const std::string& text) {
@@ -229,29 +231,132 @@ void FieldWriter::write_snapshot(double t, const std::vector<FieldData>& fields)
   write_xdmf();
 }
 
+using SnapIndex = std::vector<std::tuple<double, std::string, std::vector<std::pair<std::string, int>>>>;
+static void write_xdmf_index(const std::string& dir_, const std::string& stem_, size_t n_, const SnapIndex& snaps);
+
 void FieldWriter::write_xdmf() const {
+  SnapIndex idx;
+  for (const auto& s : snaps_) idx.emplace_back(s.t, s.group, s.fields);
+  write_xdmf_index(dir_, stem_, n_, idx);
+}
+
+static void write_xdmf_index(const std::string& dir_, const std::string& stem_, size_t n_, const SnapIndex& snaps_) {
   std::string x;
   x += "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n";
   x += "<Xdmf Version=\"3.0\">\n <Domain>\n";
   x += "  <Grid Name=\"TimeSeries\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
-  for (const auto& s : snaps_) {
-    x += fmt::format("   <Grid Name=\"{}\" GridType=\"Uniform\">\n", s.group);
-    x += fmt::format("    <Time Value=\"{:.9e}\"/>\n", s.t);
+  for (const auto& [t, group, fields] : snaps_) {
+    x += fmt::format("   <Grid Name=\"{}\" GridType=\"Uniform\">\n", group);
+    x += fmt::format("    <Time Value=\"{:.9e}\"/>\n", t);
     x += fmt::format("    <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"{}\" NodesPerElement=\"1\"/>\n", n_);
     x += "    <Geometry GeometryType=\"XY\">\n";
     x += fmt::format("     <DataItem Dimensions=\"{} 2\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">{}.h5:/coordinates</DataItem>\n", n_, stem_);
     x += "    </Geometry>\n";
-    for (const auto& [name, comps] : s.fields) {
+    for (const auto& [name, comps] : fields) {
       x += fmt::format("    <Attribute Name=\"{}\" AttributeType=\"{}\" Center=\"Node\">\n", name,
                        comps == 1 ? "Scalar" : comps == 3 ? "Vector" : "Matrix");
       x += fmt::format("     <DataItem Dimensions=\"{}{}\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">{}.h5:/{}/{}</DataItem>\n",
-                       n_, comps == 1 ? "" : fmt::format(" {}", comps), stem_, s.group, name);
+                       n_, comps == 1 ? "" : fmt::format(" {}", comps), stem_, group, name);
       x += "    </Attribute>\n";
     }
     x += "   </Grid>\n";
   }
   x += "  </Grid>\n </Domain>\n</Xdmf>\n";
   write_file_atomic(dir_ + "/" + stem_ + ".xmf", x);
+}
+
+// ---------------------------------------------------------------- a decomposed plate's fields
+// A dataset of the whole plate's n points (comps 1: n; else n x comps), with its unit, no data yet.
+static void create_dataset(hid_t loc, const std::string& name, size_t n, int comps, const std::string& unit) {
+  hsize_t dims[2] = {n, static_cast<hsize_t>(comps)};
+  hid_t space = H5Screate_simple(comps == 1 ? 1 : 2, dims, nullptr);
+  hid_t ds = H5Dcreate2(loc, name.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  H5Sclose(space);
+  if (ds < 0) throw std::runtime_error(fmt::format("HDF5 error: cannot create dataset {}", name));
+  try {
+    write_string_attr(ds, "unit", unit);
+  } catch (...) {
+    H5Dclose(ds);
+    throw;
+  }
+  check(H5Dclose(ds), "create dataset (close)");
+}
+
+// Rows [first, first + rows) of dataset `name` from data (rows x comps, row-major).
+static void write_rows(hid_t file, const std::string& name, const double* data, size_t first, size_t rows, int comps) {
+  hid_t ds = H5Dopen2(file, name.c_str(), H5P_DEFAULT);
+  if (ds < 0) throw std::runtime_error(fmt::format("HDF5 error: cannot open dataset {}", name));
+  const int rank = comps == 1 ? 1 : 2;
+  hsize_t start[2] = {first, 0}, count[2] = {rows, static_cast<hsize_t>(comps)};
+  hid_t fspace = H5Dget_space(ds);
+  herr_t s = H5Sselect_hyperslab(fspace, H5S_SELECT_SET, start, nullptr, count, nullptr);
+  hid_t mspace = H5Screate_simple(rank, count, nullptr);
+  if (s >= 0 && rows > 0) s = H5Dwrite(ds, H5T_NATIVE_DOUBLE, mspace, fspace, H5P_DEFAULT, data);
+  H5Sclose(mspace);
+  H5Sclose(fspace);
+  const herr_t c = H5Dclose(ds);
+  check(s, "write dataset rows");
+  check(c, "write dataset rows (close)");
+}
+
+PartFieldWriter::PartFieldWriter(const std::string& dir, const Points& P, const Decomposition& d, const std::string& stem)
+    : dir_(dir), stem_(stem), path_(dir + "/" + stem + ".h5"), d_(d), n_(static_cast<size_t>(P.nx) * static_cast<size_t>(P.ny)) {
+  no_hdf5_atexit();
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  if (comm::root()) {
+    hid_t f = H5Fcreate(path_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    if (f < 0) throw std::runtime_error(fmt::format("cannot create {}", path_));
+    create_dataset(f, "coordinates", n_, 2, "m");
+    write_attr(f, "nx", H5T_NATIVE_INT, P.nx);
+    write_attr(f, "ny", H5T_NATIVE_INT, P.ny);
+    write_attr(f, "dx", H5T_NATIVE_DOUBLE, P.dx);
+    check(H5Fclose(f), "close");
+  }
+  std::vector<double> xy(2 * d.owned());
+  for (size_t i = d.owned_begin; i < d.owned_end; ++i) xy[2 * (i - d.owned_begin)] = P.x[i], xy[2 * (i - d.owned_begin) + 1] = P.y[i];
+  in_turn([&](long f) { write_rows(f, "coordinates", xy.data(), d.first + d.owned_begin, d.owned(), 2); });
+  if (comm::root()) write_xdmf_index(dir_, stem_, n_, snaps_);
+}
+
+void PartFieldWriter::in_turn(const std::function<void(long file)>& write) const {
+  comm::barrier();  // rank 0 created what the ranks write into
+  for (int r = 0; r < d_.ranks; ++r) {
+    if (r == d_.rank) {
+      hid_t f = H5Fopen(path_.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+      if (f < 0) throw std::runtime_error(fmt::format("cannot open {} to write rank {}'s points", path_, r));
+      try {
+        write(f);
+      } catch (...) {
+        H5Fclose(f);
+        throw;
+      }
+      check(H5Fclose(f), "close");
+    }
+    comm::barrier();
+  }
+}
+
+void PartFieldWriter::write_snapshot(double t, const std::vector<FieldData>& fields) {
+  const std::string group = fmt::format("snapshot_{:03d}", snaps_.size());
+  std::vector<std::pair<std::string, int>> names;
+  for (const auto& fd : fields) names.emplace_back(fd.name, fd.components);
+  if (comm::root()) {
+    hid_t f = H5Fopen(path_.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    if (f < 0) throw std::runtime_error(fmt::format("cannot open {}", path_));
+    hid_t g = H5Gcreate2(f, group.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    if (g < 0) throw std::runtime_error("HDF5 error: cannot create snapshot group");
+    write_attr(g, "time", H5T_NATIVE_DOUBLE, t);
+    for (const auto& fd : fields) create_dataset(g, fd.name, n_, fd.components, fd.unit);
+    check(H5Gclose(g), "close snapshot group");
+    check(H5Fclose(f), "close");
+  }
+  in_turn([&](long f) {
+    for (const auto& fd : fields)
+      write_rows(f, group + "/" + fd.name, fd.data + d_.owned_begin * static_cast<size_t>(fd.components),
+                 d_.first + d_.owned_begin, d_.owned(), fd.components);
+  });
+  snaps_.emplace_back(t, group, names);
+  if (comm::root()) write_xdmf_index(dir_, stem_, n_, snaps_);
 }
 
 }  // namespace pdlab

@@ -16,6 +16,7 @@
 
 #include "observers/observers.hpp"
 #include "pdlab/checkpoint.hpp"
+#include "pdlab/comm.hpp"
 #include "pdlab/error.hpp"
 #include "pdlab/fields.hpp"
 #include "pdlab/output.hpp"
@@ -102,6 +103,7 @@ public:
     } catch (const Interrupted& i) {
       end = {"interrupted", interrupt_message(i.signal), kExitInterrupted};
     } catch (const std::exception& e) {
+      if (comm::size() > 1) throw;  // one rank's failure: main ends every rank (comm::abort)
       end = {"failed", e.what(), kExitFailure};
     }
     run_s_ = std::chrono::duration<double>(Clock::now() - c.t_run0).count();
@@ -110,7 +112,8 @@ public:
     if (opt_.on_finish) opt_.on_finish(S);
     result_.exit_code = end.exit_code;
     result_.summary = summary(end);
-    if (c.writes_files()) write_file_atomic((fs::path(opt_.out_dir) / "summary.json").string(), result_.summary.dump(2) + "\n");
+    if (c.writes_files() && comm::root())
+      write_file_atomic((fs::path(opt_.out_dir) / "summary.json").string(), result_.summary.dump(2) + "\n");
     return std::move(result_);
   }
 
@@ -139,6 +142,10 @@ private:
                        fmt::format("'{}' cannot write or resume checkpoints (no bit-identical restart of its state); "
                                    "expected velocity_verlet, or a run without --checkpoint-interval / --resume",
                                    cfg_.time.integrator));
+    if ((ckpt || opt_.resume) && sys_->decomp)
+      throw InputError(cfg_.file, 0, ckpt ? "--checkpoint-interval" : "--resume",
+                       fmt::format("expected a run on one process: checkpoints of a run over {} MPI ranks are not written yet",
+                                   comm::size()));
     if ((ckpt || opt_.resume) && opt_.out_dir.empty())
       throw InputError(cfg_.file, 0, ckpt ? "--checkpoint-interval" : "--resume",
                        "expected an output folder: checkpoints are files");
@@ -177,6 +184,10 @@ private:
   // run keeps its fields, history and checkpoints, cut back to the checkpoint by the observers).
   void prepare_folder() const {
     if (opt_.out_dir.empty()) return;
+    if (!comm::root()) {  // rank 0 prepares the folder of an MPI run
+      comm::barrier();
+      return;
+    }
     const fs::path dir(opt_.out_dir);
     fs::create_directories(dir);
     for (const char* stale : {"fields.h5", "fields.xmf", "history.csv", "summary.json", "last_good.h5", "last_good.xmf"})
@@ -195,6 +206,7 @@ private:
       for (const auto& name : field_names()) ours |= f.starts_with(name + "_t") && f.ends_with("us.png");
       if (ours) fs::remove(e.path());
     }
+    comm::barrier();
   }
 
   // The state at t0 (or the checkpoint's), and the integrator started on it.
@@ -257,14 +269,16 @@ private:
     s["title"] = cfg_.experiment.title;
     s["source_file"] = c.source_file;
     if (ck_) s["resumed_from"] = ck_path_;
-    s["points"] = S.n();
-    s["ranks"] = 1;
-    s["points_per_rank"] = json::array({S.n()});
+    s["points"] = S.total_points();
+    s["ranks"] = comm::size();
+    s["points_per_rank"] = json::array();
+    for (int r = 0; r < comm::size(); ++r) s["points_per_rank"].push_back(S.decomp ? S.decomp->owned_by(r) : S.n());
     s["grid"] = {{"nx", S.points.nx}, {"ny", S.points.ny}, {"dx", S.points.dx},
                  {"covers", {S.points.nx * S.points.dx, S.points.ny * S.points.dx}}};
     s["horizon"] = S.horizon;
-    s["directed_bonds"] = S.bonds.size();
-    s["bonds"] = (S.bonds.size() - S.precrack_bonds) / 2;
+    const size_t directed = S.total_directed_bonds();
+    s["directed_bonds"] = directed;
+    s["bonds"] = (directed - S.total_precrack_bonds()) / 2;
     s["steps"] = integ_->steps();
     s["dt"] = dt_;
     s["end_time"] = integ_->time();
@@ -278,10 +292,22 @@ private:
     s["model_time_s"] = c.model_before + S.model_seconds;
     s["rhs_evaluations"] = S.rhs_evaluations;
     s["bond_updates_per_s"] =
-        run_s_ > 0 ? static_cast<double>(S.rhs_evaluations) * static_cast<double>(S.bonds.size()) / run_s_ : 0.0;
+        run_s_ > 0 ? static_cast<double>(S.rhs_evaluations) * static_cast<double>(directed) / run_s_ : 0.0;
+    if (S.decomp) s["mpi"] = decomposition_summary();
     for (const Observer* o : c.observers) o->summarize(c, s);
     s["assumptions"] = cfg_.experiment.assumptions;
     return s;
+  }
+
+  // A decomposed run's halo: bytes received per exchange (all ranks), and the wall time spent in
+  // the exchange and in the model (slowest rank).
+  nlohmann::json decomposition_summary() const {
+    const System& S = *sys_;
+    const Decomposition& d = *S.decomp;
+    return {{"decomposition", "strips of grid rows (y)"}, {"halo_rows", d.halo_rows},
+            {"halo_bytes_per_exchange", comm::sum(static_cast<uint64_t>(d.halo_bytes()))},
+            {"exchanges", S.rhs_evaluations}, {"halo_time_s_max", comm::max(S.halo_seconds)},
+            {"model_time_s_max", comm::max(S.model_seconds)}, {"wall_time_s_max", comm::max(run_s_)}};
   }
 
   const ExperimentConfig& cfg_;

@@ -7,6 +7,7 @@
 
 #include "commands.hpp"
 #include "pdlab/checkpoint.hpp"
+#include "pdlab/comm.hpp"
 #include "pdlab/config.hpp"
 #include "pdlab/error.hpp"
 #include "pdlab/simulation.hpp"
@@ -75,6 +76,7 @@ int run_experiment_file(const RunArgs& a) {
   opt.resume = !a.resume_dir.empty();
   const RunResult r = run_experiment(cfg, opt);
   const auto& s = r.summary;
+  if (!comm::root()) return r.exit_code;  // an MPI run reports from rank 0
   if (r.exit_code != kExitOk) {
     fmt::print(stderr, "pdlab: {}: {}\n", s.value("status", std::string("failed")), s.value("message", std::string()));
     return r.exit_code;
@@ -95,7 +97,13 @@ int run_command(const RunArgs& a) {
     return kExitInput;
   }
   if (a.threads > 0) omp_set_num_threads(a.threads);
-  if (a.resume_dir.empty() && is_study_file(a.file)) return run_study_file(a);
+  if (a.resume_dir.empty() && is_study_file(a.file)) {
+    if (comm::size() > 1) {
+      if (comm::root()) fmt::print(stderr, "pdlab: error: run: a study file runs on one process (not yet under mpirun)\n");
+      return kExitInput;
+    }
+    return run_study_file(a);
+  }
   return run_experiment_file(a);
 }
 

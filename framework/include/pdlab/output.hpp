@@ -6,10 +6,13 @@
 // The file is flushed after every snapshot and the XDMF rewritten atomically, so both are
 // valid at every instant.
 #pragma once
+#include <functional>
 #include <map>
 #include <string>
+#include <tuple>
 #include <vector>
 
+#include "pdlab/decomposition.hpp"
 #include "pdlab/model.hpp"
 
 namespace pdlab {
@@ -50,6 +53,26 @@ private:
     std::vector<std::pair<std::string, int>> fields;
   };
   std::vector<Snap> snaps_;
+};
+
+// fields.h5 and fields.xmf of a plate decomposed over MPI ranks (decomposition.hpp), the same
+// files FieldWriter writes, without gathering the points on one rank: rank 0 creates each
+// dataset at the whole plate's size, then every rank in turn (rank order, the file closed in
+// between: serial HDF5) writes its owned points' rows into it; rank 0 writes the XDMF index.
+// Every call is collective. Field data are the held points' values (`held` points, as System
+// holds them); the owned ones are written.
+class PartFieldWriter {
+public:
+  PartFieldWriter(const std::string& dir, const Points& held, const Decomposition& d, const std::string& stem = "fields");
+  void write_snapshot(double t, const std::vector<FieldData>& fields);
+  void close() {}
+
+private:
+  void in_turn(const std::function<void(long file)>& write) const;
+  std::string dir_, stem_, path_;
+  Decomposition d_;
+  size_t n_;  // points of the whole plate
+  std::vector<std::tuple<double, std::string, std::vector<std::pair<std::string, int>>>> snaps_;
 };
 
 // Write `text` (any bytes) to `path` through a temporary file, fsync, rename and fsync of the

@@ -29,6 +29,10 @@ public:
 
   void finish(RunContext& c, RunEnd& end) override {
     if (end.status != "interrupted" || !c.writes_files()) return;
+    if (c.sys.decomp) {  // checkpoints of a run over MPI ranks are not written yet (run.cpp refuses them)
+      end.message += " (no checkpoint: a run over MPI ranks writes none yet)";
+      return;
+    }
     if (!c.integ.can_checkpoint()) {
       end.message += fmt::format("; {} cannot checkpoint, so the run cannot be resumed", c.cfg.time.integrator);
       return;

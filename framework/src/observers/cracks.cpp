@@ -16,6 +16,7 @@
 #include <fmt/core.h>
 
 #include "observers.hpp"
+#include "pdlab/comm.hpp"
 #include "pdlab/cracks.hpp"
 #include "pdlab/material.hpp"
 
@@ -35,7 +36,7 @@ double segment_distance(double px, double py, const std::array<double, 2>& a, co
 // max(dx, 1 mm), and each bin's centroid is one node of the crack's polyline, which starts at
 // the pre-crack's `to` end.
 std::vector<std::vector<std::array<double, 2>>> crack_paths(const System& S, const std::vector<double>& D, double level) {
-  const Points& P = S.points;
+  const Points& P = S.grid();
   const auto& cracks = S.config().cracks;
   const double inf = std::numeric_limits<double>::infinity();
   std::vector<double> dist(P.n, inf);
@@ -150,16 +151,18 @@ public:
     if (c.resumed) return;
     tracks_.clear();
     for (const auto& cs : c.cfg.cracks) tracks_.push_back(make_track(cs, c.sys.points));
+    broken_ = c.sys.total_broken_directed();
     measure(c, c.integ.time(), true);
   }
 
   void sample(RunContext& c, const Stop& s) override {
-    if (s.history) measure(c, s.t, false);
+    if (!s.history) return;
+    broken_ = c.sys.total_broken_directed();
+    measure(c, s.t, false);
   }
 
   void columns(std::vector<HistoryColumn>& cols) override {
-    cols.push_back({"broken_bonds", "1", [this] { return std::optional<double>(static_cast<double>(sys_->broken_directed / 2)); },
-                    0, true});
+    cols.push_back({"broken_bonds", "1", [this] { return std::optional<double>(static_cast<double>(broken_ / 2)); }, 0, true});
     cols.push_back({"crack_tip_x", "m", [this] { return main_value(0); }, 6});
     cols.push_back({"crack_tip_y", "m", [this] { return main_value(1); }, 6});
     cols.push_back({"crack_length", "m", [this] { return main_value(2); }, 6});
@@ -213,14 +216,17 @@ public:
     }
   }
 
+  // Over MPI ranks: rank 0 tracks the cracks, on the damage field gathered there.
   void finish(RunContext& c, RunEnd&) override {
-    if (!tracks_.empty()) paths_ = crack_paths(c.sys, c.sys.damage(), c.cfg.output.tip_damage);
+    if (tracks_.empty()) return;
+    const std::vector<double> D = c.sys.grid_damage();
+    if (comm::root()) paths_ = crack_paths(c.sys, D, c.cfg.output.tip_damage);
   }
 
   void summarize(const RunContext& c, nlohmann::json& s) const override {
     using nlohmann::json;
     json cj;
-    cj["initiation_time"] = json_or_null(c.sys.initiation_time);
+    cj["initiation_time"] = json_or_null(c.sys.global_initiation_time());
     const Track* main = main_track();
     const Tip* lead = main ? main->lead() : nullptr;
     cj["tip"] = lead ? point_json(lead->position) : json(nullptr);
@@ -255,21 +261,22 @@ public:
     const bool have = s.contains("energy") && s["energy"].contains("dissipated") && area > 0;
     cj["dissipated_energy_per_area"] = have ? json(s["energy"]["dissipated"].get<double>() / area) : json(nullptr);
     s["crack"] = cj;
-    s["broken_bonds"] = c.sys.broken_directed / 2;
+    s["broken_bonds"] = c.sys.total_broken_directed() / 2;
   }
 
 private:
   void measure(RunContext& c, double t, bool initial) {
     if (tracks_.empty()) return;
-    const System& S = c.sys;
-    const std::vector<double>& D = c.sys.damage();
+    const std::vector<double> D = c.sys.grid_damage();  // over MPI ranks: on rank 0 only
+    if (!comm::root()) return;
+    const Points& P = c.sys.grid();
     const double level = c.cfg.output.tip_damage, window = c.cfg.output.speed_window;
     for (size_t k = 0; k < tracks_.size(); ++k) {
       if (tracks_[k].tips.empty()) continue;
       const auto& cs = c.cfg.cracks[k];
-      const std::vector<uint8_t> region = crack_region(S.points, D, level, cs.from, cs.to);
+      const std::vector<uint8_t> region = crack_region(P, D, level, cs.from, cs.to);
       for (Tip& tip : tracks_[k].tips) {
-        const auto f = damage_front(S.points, D, level, region, tip.end, tip.dir, tip.other, S.horizon);
+        const auto f = damage_front(P, D, level, region, tip.end, tip.dir, tip.other, c.sys.horizon);
         const double front = f ? f->distance : tip.front0;
         if (initial) tip.front0 = front;
         if (front - tip.front0 > tip.growth) tip.growth = front - tip.front0, tip.position = f->position;
@@ -279,7 +286,7 @@ private:
         tip.speed = least_squares_slope(tip.samples);
         if (t - tip.samples.front().first >= window * (1 - 1e-9)) tip.max_speed = std::max(tip.max_speed, tip.speed);
         if (!tip.branch_time && tip.growth > 0)
-          if (const auto b = branch_point(S.points, region, tip.end, tip.dir, tip.other, S.horizon)) tip.branch_time = t, tip.branch_at = *b;
+          if (const auto b = branch_point(P, region, tip.end, tip.dir, tip.other, c.sys.horizon)) tip.branch_time = t, tip.branch_at = *b;
       }
     }
   }
@@ -306,6 +313,7 @@ private:
   std::vector<Track> tracks_;
   std::vector<std::vector<std::array<double, 2>>> paths_;
   const System* sys_ = nullptr;
+  size_t broken_ = 0;  // directed bonds broken by fracture, all ranks, at the last sample
 };
 
 }  // namespace

@@ -76,6 +76,11 @@ public:
   void finish(RunContext& c, RunEnd& end) override {
     if (end.status != "unstable" || !c.writes_files()) return;
     System& S = c.sys;
+    if (S.decomp) {  // each rank holds its own strip only
+      end.message += fmt::format(" (last good state: t = {:.6g} s, step {}; last_good.h5 is not written by a run over MPI ranks)",
+                                 good_t_, good_step_);
+      return;
+    }
     try {
       std::vector<double> u3, v3;
       vector3(good_state_.data(), S.n(), u3);

@@ -15,6 +15,7 @@
 #include <fmt/core.h>
 
 #include "observers.hpp"
+#include "pdlab/comm.hpp"
 
 namespace pdlab {
 namespace {
@@ -33,7 +34,7 @@ public:
       c.result->history_columns.clear(), c.result->history_units.clear();
       for (const auto& col : cols_) c.result->history_columns.push_back(col.name), c.result->history_units.push_back(col.unit);
     }
-    if (c.writes_files()) {
+    if (c.writes_files() && comm::root()) {  // an MPI run's history.csv: rank 0's
       path_ = (std::filesystem::path(c.opt.out_dir) / "history.csv").string();
       file_.open(path_, std::ios::trunc);
     }

@@ -5,6 +5,7 @@
 #include <csignal>
 
 #include "observers.hpp"
+#include "pdlab/comm.hpp"
 
 namespace pdlab {
 namespace {
@@ -27,7 +28,13 @@ public:
     installed_ = true;
   }
 
-  void step(RunContext& c, long, double) override {
+  void step(RunContext& c, long step, double) override {
+    if (comm::size() > 1) {  // over MPI ranks: all stop at the same step, seen every 64 steps
+      if (step % 64 != 0) return;
+      const int sig = comm::max(static_cast<int>(g_stop_signal));
+      if (sig) throw Interrupted{sig};
+      return;
+    }
     if (g_stop_signal) throw Interrupted{static_cast<int>(g_stop_signal)};
     if (c.opt.stop_requested && c.opt.stop_requested()) throw Interrupted{0};
   }

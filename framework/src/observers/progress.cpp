@@ -9,6 +9,7 @@
 #include <fmt/core.h>
 
 #include "observers.hpp"
+#include "pdlab/comm.hpp"
 
 namespace pdlab {
 namespace {
@@ -31,7 +32,7 @@ public:
   }
 
   void step(RunContext& c, long step, double t) override {
-    if (c.opt.quiet) return;
+    if (c.opt.quiet || !comm::root()) return;  // an MPI run's progress: rank 0's
     const double frac = t / end_;
     if (c.opt.progress) {
       if (frac * 100 >= next_percent_ * (1 - 1e-12) || t >= end_) {

@@ -23,7 +23,9 @@ public:
     if (out.snapshots.empty() || out.fields.empty()) return;
     specs_.clear();
     for (const auto& f : out.fields) specs_.push_back(find_field(f));
-    if (c.writes_files()) {
+    if (c.writes_files() && c.sys.decomp) {  // over MPI ranks: each rank writes its own points
+      part_.emplace(c.opt.out_dir, c.sys.points, *c.sys.decomp);
+    } else if (c.writes_files()) {
       if (c.resumed) {
         FieldWriter::Reopen ro;
         ro.times = times_;
@@ -62,6 +64,7 @@ private:
       specs_[k]->compute(c.sys, bufs_[k]);
       data.push_back({specs_[k]->name, specs_[k]->components, bufs_[k].data(), specs_[k]->unit});
     }
+    if (part_) part_->write_snapshot(t, data);
     if (writer_) {
       try {
         writer_->write_snapshot(t, data);
@@ -81,6 +84,7 @@ private:
   std::vector<const FieldSpec*> specs_;
   std::vector<std::vector<double>> bufs_;
   std::optional<FieldWriter> writer_;
+  std::optional<PartFieldWriter> part_;
   std::vector<double> times_;  // snapshots taken so far (checkpoints record them)
   bool keep_ = false;
 };

@@ -4,6 +4,7 @@
 #include <fmt/core.h>
 
 #include "observers.hpp"
+#include "pdlab/comm.hpp"
 #include "pdlab/error.hpp"
 #include "pdlab/finite.hpp"
 
@@ -25,7 +26,7 @@ public:
     } else {
       bad = check == System::StateCheck::nonfinite;
     }
-    if (bad)
+    if (comm::any(bad != 0))  // every rank of an MPI run stops at the same step
       throw UnstableError(fmt::format("the state became non-finite (NaN or Inf) at step {}, t = {:.6g} s; likely cause: {}",
                                       step, t, c.fault_cause), step, t);
   }
