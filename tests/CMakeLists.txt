@@ -83,3 +83,16 @@ add_test(NAME function_length
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 add_test(NAME function_length_checker COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/check_function_length.py --self-test)
 set_tests_properties(function_length function_length_checker PROPERTIES LABELS structure)
+
+# MPI (docs/scaling.md): mpirun --oversubscribe -np 1..4 pdlab run on a cracking plate, bit for bit
+# the plain run (summary, history, fields, every bond's broken flag). Not in sanitizer builds:
+# OpenMPI's own allocations read as leaks there.
+if(PDLAB_MPI AND MPIEXEC_EXECUTABLE AND NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
+  add_executable(mpi_broken_flags mpi/broken_flags.cpp)
+  target_link_libraries(mpi_broken_flags PRIVATE pdlab_core)
+  add_test(NAME test_mpi
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/mpi/identity.py $<TARGET_FILE:pdlab>
+                   $<TARGET_FILE:mpi_broken_flags> ${MPIEXEC_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/data/mpi_plate.toml
+                   ${CMAKE_CURRENT_BINARY_DIR}/mpi_identity)
+  set_tests_properties(test_mpi PROPERTIES LABELS mpi TIMEOUT 300 ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
+endif()
