@@ -108,3 +108,16 @@ endif()
 add_test(NAME output_doc_example COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/output/run_doc_example.py
          ${PROJECT_SOURCE_DIR}/docs/output.md ${PDLAB_FIELDS_RUN})
 set_tests_properties(xdmf_layout xdmf_paraview output_doc_example PROPERTIES FIXTURES_REQUIRED output_fields LABELS output)
+
+# MPI (docs/scaling.md): mpirun --oversubscribe -np 1..4 pdlab run on a cracking plate, bit for bit
+# the plain run (summary, history, fields, every bond's broken flag). Not in sanitizer builds:
+# OpenMPI's own allocations read as leaks there.
+if(PDLAB_MPI AND MPIEXEC_EXECUTABLE AND NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
+  add_executable(mpi_broken_flags mpi/broken_flags.cpp)
+  target_link_libraries(mpi_broken_flags PRIVATE pdlab_core)
+  add_test(NAME test_mpi
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/mpi/identity.py $<TARGET_FILE:pdlab>
+                   $<TARGET_FILE:mpi_broken_flags> ${MPIEXEC_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/data/mpi_plate.toml
+                   ${CMAKE_CURRENT_BINARY_DIR}/mpi_identity)
+  set_tests_properties(test_mpi PROPERTIES LABELS mpi TIMEOUT 300 ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
+endif()
