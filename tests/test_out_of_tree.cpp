@@ -1,4 +1,4 @@
-// The out-of-tree path of issue 9 end to end, as a researcher takes it (docs/plugins.md):
+// The out-of-tree plugin path end to end, as a researcher takes it (docs/plugins.md):
 //   cmake --install <this build> --prefix P        (a temporary prefix)
 //   cmake -S examples/out_of_tree_plugin -B B -DCMAKE_PREFIX_PATH=P && cmake --build B
 //   P/bin/pdlab run examples/out_of_tree_plugin/example.toml --plugin B/libgeometric.so

@@ -1,4 +1,4 @@
-// Speed never changes an answer (issue 8). Nothing here is timed: these tests check that the
+// Speed never changes an answer. Nothing here is timed: these tests check that the
 // fast paths give the results of the plain ones.
 //   1. velocity Verlet on a small cracked graded plate, bonds breaking: bit-identical state and
 //      broken flags on 1, 2 and 3 threads, in mixed and in double precision; and bit-identical

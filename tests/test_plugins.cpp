@@ -1,4 +1,4 @@
-// Plugins (issue 9, docs/plugins.md): the power_law gradient added by following the doc, and the
+// Plugins (docs/plugins.md): the power_law gradient added by following the doc, and the
 // loader of plugin libraries from outside the tree (plugin_loader.hpp): what it accepts, where
 // the loaded names show (pdlab list, describe, a run), and every refusal: a missing file, a file
 // that is not a shared library, a shared library without pdlab's entry points, a plugin built

@@ -1,4 +1,4 @@
-// The experiment registry (issue 5): every file under experiments/ passes `pdlab check`, and a
+// The experiment registry: every file under experiments/ passes `pdlab check`, and a
 // small sweep runs end to end through `pdlab run` (variants, index files, figures, up-to-date skip).
 #include <doctest/doctest.h>
 

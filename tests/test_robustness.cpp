@@ -1,4 +1,4 @@
-// Robustness (issue 7): interrupted runs, output integrity, fuzz regressions.
+// Robustness: interrupted runs, output integrity, fuzz regressions.
 //   1. checkpoint / resume: a velocity-Verlet run of a cracking plate killed with SIGKILL at a
 //      random instant and resumed with `pdlab run --resume` ends with fields.h5 datasets, history.csv
 //      and summary numbers bitwise equal to an uninterrupted run; likewise after SIGTERM (which
