@@ -131,6 +131,13 @@ static std::string shell_quote(const std::string& s) {
   return q + "'";
 }
 
+static void fnv1a(uint64_t& h, const char* data, size_t n) {
+  for (size_t i = 0; i < n; ++i) {
+    h ^= static_cast<unsigned char>(data[i]);
+    h *= 1099511628211ull;  // FNV-1a 64 prime
+  }
+}
+
 std::string code_fingerprint(const std::vector<std::string>& files) {
   uint64_t h = 1469598103934665603ull;  // FNV-1a 64 offset basis (Fowler, Noll, Vo)
   std::vector<char> buf(1 << 16);
@@ -139,23 +146,24 @@ std::string code_fingerprint(const std::vector<std::string>& files) {
     if (!in) throw std::runtime_error(fmt::format("cannot read {} (for the study's code fingerprint)", f));
     while (in) {
       in.read(buf.data(), static_cast<std::streamsize>(buf.size()));
-      for (std::streamsize i = 0; i < in.gcount(); ++i) {
-        h ^= static_cast<unsigned char>(buf[static_cast<size_t>(i)]);
-        h *= 1099511628211ull;  // FNV-1a 64 prime
-      }
+      fnv1a(h, buf.data(), static_cast<size_t>(in.gcount()));
     }
   }
   return fmt::format("{:016x}", h);
 }
 
 // The code a variant's results come from: the pdlab binary that runs it, this library and the
-// plugins loaded here (which the runs get through PDLAB_PLUGIN_PATH).
+// plugins loaded here (which the runs get through PDLAB_PLUGIN_PATH), and opt.code_extra.
 static std::string study_code(const StudyRunOptions& opt) {
   std::vector<std::string> files = {opt.exe};
   Dl_info info{};
   if (dladdr(reinterpret_cast<void*>(&code_fingerprint), &info) && info.dli_fname) files.push_back(info.dli_fname);
   for (const auto& p : loaded_plugins()) files.push_back(p.path);
-  return code_fingerprint(files);
+  const std::string code = code_fingerprint(files);
+  if (opt.code_extra.empty()) return code;
+  uint64_t h = 1469598103934665603ull;  // FNV-1a 64 offset basis
+  fnv1a(h, opt.code_extra.data(), opt.code_extra.size());
+  return fmt::format("{}+{:016x}", code, h);
 }
 
 namespace {
@@ -194,24 +202,30 @@ bool up_to_date(const fs::path& dir, const std::string& key, nlohmann::json& sum
   }
 }
 
-// One `pdlab run` of variant k in its own process, its output in OUT/<variant>.log.
+// One `pdlab run` of variant k in its own process (or opt.in_process), its output in
+// OUT/<variant>.log.
 void run_variant(const StudySpec& s, const StudyRunOptions& opt, size_t k, const std::string& key, int threads,
                  VariantResult& row, std::mutex& print_mutex) {
   const auto& v = s.variants[k];
   const fs::path dir = fs::path(opt.out_dir) / v.name;
+  const std::string log = (fs::path(opt.out_dir) / (v.name + ".log")).string();
   std::string cmd = shell_quote(opt.exe) + " run " + shell_quote(s.base) + " -q -o " + shell_quote(dir.string()) +
                     fmt::format(" -t {}", threads) + (opt.plots ? "" : " --no-plots");
   for (const auto& o : v.overrides) cmd += " --set " + shell_quote(o);
-  cmd += " > " + shell_quote((fs::path(opt.out_dir) / (v.name + ".log")).string()) + " 2>&1";
+  cmd += " > " + shell_quote(log) + " 2>&1";
   if (!opt.quiet) {
     std::lock_guard<std::mutex> g(print_mutex);
     fmt::print("pdlab study {}: running {} ({}/{})\n", s.name, v.name, k + 1, s.variants.size());
     std::fflush(stdout);
   }
   const auto t0 = std::chrono::steady_clock::now();
-  const int rc = std::system(cmd.c_str());
+  if (opt.in_process) {
+    row.code = opt.in_process(s.base, v.overrides, dir.string(), log, threads);
+  } else {
+    const int rc = std::system(cmd.c_str());
+    row.code = WIFEXITED(rc) ? WEXITSTATUS(rc) : 1;
+  }
   row.wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  row.code = WIFEXITED(rc) ? WEXITSTATUS(rc) : 1;
   try {
     std::ifstream js(dir / "summary.json");
     row.summary = nlohmann::json::parse(js);
@@ -219,6 +233,7 @@ void run_variant(const StudySpec& s, const StudyRunOptions& opt, size_t k, const
   } catch (...) {
     row.status = "failed";
   }
+  if (row.code != 0 && row.status == "completed") row.status = "failed";  // an earlier run's summary.json
   if (row.code == 0 && row.status == "completed") write_file_atomic((dir / "config.resolved.toml").string(), key);
   std::lock_guard<std::mutex> g(print_mutex);
   if (!opt.quiet)

@@ -9,6 +9,7 @@
 //   [sweep]      key = "time.dt", values = [2e-8, 4e-8], names = ["dt_0.02us", "dt_0.04us"] (optional)
 //                set = ["..."] (optional, applied to every sweep point)
 #pragma once
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -31,9 +32,18 @@ bool is_study_file(const std::string& path);
 StudySpec load_study(const std::string& path, const std::vector<std::string>& extra_overrides = {});
 
 struct StudyRunOptions {
-  std::string out_dir, exe;  // exe: the pdlab binary that runs each variant
+  std::string out_dir, exe;  // exe: the pdlab binary that runs each variant (or the code in_process runs)
   int jobs = 1;
   bool force = false, quiet = false, plots = true;
+  // When set, runs one variant in this process instead of a `pdlab run` process: the base file,
+  // the variant's overrides, its folder, its log file and its threads; returns the exit code and
+  // leaves the folder as `pdlab run -o DIR` would. Called from up to `jobs` threads at once.
+  std::function<int(const std::string& base, const std::vector<std::string>& overrides, const std::string& dir,
+                    const std::string& log, int threads)>
+      in_process;
+  // More code the results depend on, beyond exe, libpdlab and the loaded plugins (the source of
+  // plugins that are not files): part of every variant's up-to-date key.
+  std::string code_extra;
 };
 // Returns the worst exit code of the variants (0 when all completed).
 int run_study(const StudySpec& s, const StudyRunOptions& opt);

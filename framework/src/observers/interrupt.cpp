@@ -3,6 +3,7 @@
 // "interrupted" summary, and the checkpoint observer a final checkpoint. The handlers are
 // installed for the run's duration only.
 #include <csignal>
+#include <mutex>
 
 #include "observers.hpp"
 
@@ -12,18 +13,27 @@ namespace {
 volatile std::sig_atomic_t g_stop_signal = 0;
 extern "C" void on_stop_signal(int sig) { g_stop_signal = sig; }
 
+// Runs in one process at once (a study run in-process) share the handlers: the first to start
+// installs them, the last to finish puts the previous ones back, and a signal stops them all.
+std::mutex g_mutex;
+int g_runs = 0;
+struct sigaction g_old_int {}, g_old_term {};
+
 class InterruptObserver final : public Observer {
 public:
   ~InterruptObserver() override { release(); }
   std::string name() const override { return "interrupt"; }
 
   void start(RunContext&) override {
-    g_stop_signal = 0;
-    struct sigaction sa {};
-    sa.sa_handler = on_stop_signal;
-    sigemptyset(&sa.sa_mask);
-    sigaction(SIGINT, &sa, &old_int_);
-    sigaction(SIGTERM, &sa, &old_term_);
+    std::lock_guard<std::mutex> g(g_mutex);
+    if (g_runs++ == 0) {
+      g_stop_signal = 0;
+      struct sigaction sa {};
+      sa.sa_handler = on_stop_signal;
+      sigemptyset(&sa.sa_mask);
+      sigaction(SIGINT, &sa, &g_old_int);
+      sigaction(SIGTERM, &sa, &g_old_term);
+    }
     installed_ = true;
   }
 
@@ -37,11 +47,13 @@ public:
 private:
   void release() {
     if (!installed_) return;
-    sigaction(SIGINT, &old_int_, nullptr);
-    sigaction(SIGTERM, &old_term_, nullptr);
+    std::lock_guard<std::mutex> g(g_mutex);
+    if (--g_runs == 0) {
+      sigaction(SIGINT, &g_old_int, nullptr);
+      sigaction(SIGTERM, &g_old_term, nullptr);
+    }
     installed_ = false;
   }
-  struct sigaction old_int_ {}, old_term_ {};
   bool installed_ = false;
 };
 
