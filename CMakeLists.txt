@@ -13,6 +13,12 @@ endif()
 
 option(PDLAB_BUILD_TESTS "Build the doctest suite" ON)
 option(PDLAB_BUILD_BENCH "Build the Google Benchmark programs" ON)
+# The Python package pdlab (python/, docs/python.md): on when pybind11 is found (Debian's
+# pybind11-dev, against /usr/bin/python3).
+set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "the interpreter the Python package is built for")
+find_package(Python3 COMPONENTS Interpreter Development.Module QUIET)
+find_package(pybind11 CONFIG QUIET)
+option(PDLAB_BUILD_PYTHON "Build the Python package pdlab (pybind11)" ${pybind11_FOUND})
 # libFuzzer target for the experiment loader (tests/fuzz/); clang only, so OFF by default.
 option(PDLAB_BUILD_FUZZ "Build the libFuzzer target (needs clang)" OFF)
 if(PDLAB_BUILD_FUZZ)
@@ -95,6 +101,12 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/pdlabConfigVersion.
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/pdlabConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/pdlabConfigVersion.cmake
         DESTINATION ${PDLAB_CMAKE_DIR})
 
+if(PDLAB_BUILD_PYTHON)
+  if(NOT pybind11_FOUND OR NOT Python3_FOUND)
+    message(FATAL_ERROR "PDLAB_BUILD_PYTHON needs pybind11 and Python 3 (Debian: pybind11-dev python3-dev)")
+  endif()
+  add_subdirectory(python)
+endif()
 if(PDLAB_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

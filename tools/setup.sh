@@ -17,6 +17,9 @@ PACKAGES=(
   libbenchmark-dev       # pdlab bench (Google Benchmark)
   python3 python3-matplotlib python3-h5py python3-numpy  # the pictures
   python3-markdown       # report/index.html from report/index.md (pdlab reproduce)
+  pybind11-dev python3-pybind11 python3-dev  # the Python package pdlab (python/, docs/python.md)
+  python3-pytest         # its tests (tests/python/, run by ctest)
+  python3-pandas         # pdlab.sweep returns a DataFrame when pandas is there (a list of dicts otherwise)
   clang libomp-dev libclang-rt-14-dev  # .ci/run's fuzz smoke: clang 14, its OpenMP, libFuzzer and the sanitizers
 )
 
@@ -35,3 +38,15 @@ fi
 
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build build -j"$(nproc)"
+
+# `import pdlab` for /usr/bin/python3 from any folder: a .pth file in its site folder naming this
+# build's package folder (as root; otherwise the line to put in PYTHONPATH).
+if [[ -d build/python/pdlab ]]; then
+  pkg_parent="$(pwd)/build/python"
+  site="$(/usr/bin/python3 -c 'import sys; print(f"/usr/local/lib/python{sys.version_info[0]}.{sys.version_info[1]}/dist-packages")')"
+  if [[ $(id -u) -eq 0 ]] && mkdir -p "$site" && echo "$pkg_parent" > "$site/pdlab-build.pth"; then
+    echo "pdlab setup: /usr/bin/python3 imports pdlab from $pkg_parent ($site/pdlab-build.pth)"
+  else
+    echo "pdlab setup: for import pdlab, export PYTHONPATH=$pkg_parent"
+  fi
+fi
