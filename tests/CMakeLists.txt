@@ -82,3 +82,15 @@ add_test(NAME function_length
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 add_test(NAME function_length_checker COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/check_function_length.py --self-test)
 set_tests_properties(function_length function_length_checker PROPERTIES LABELS structure)
+
+# The Python package (python/, docs/python.md): pytest under Debian's interpreter, one ctest test
+# per file, with this build's package first on the path.
+if(PDLAB_BUILD_PYTHON)
+  foreach(area experiment sweep plugins)
+    add_test(NAME python_${area}
+             COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python/test_${area}.py
+             WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+    set_tests_properties(python_${area} PROPERTIES LABELS python TIMEOUT 300
+                         ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;PDLAB_EXE=$<TARGET_FILE:pdlab>;OMP_WAIT_POLICY=PASSIVE")
+  endforeach()
+endif()
