@@ -93,4 +93,11 @@ if(PDLAB_BUILD_PYTHON)
     set_tests_properties(python_${area} PROPERTIES LABELS python TIMEOUT 300
                          ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;PDLAB_EXE=$<TARGET_FILE:pdlab>;OMP_WAIT_POLICY=PASSIVE")
   endforeach()
+  # The example runs as written (its pictures and sweep under the build tree).
+  add_test(NAME python_example COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/examples/python_notebook.py
+                                       ${CMAKE_CURRENT_BINARY_DIR}/python_example
+           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(python_example PROPERTIES LABELS python TIMEOUT 300
+                       ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;OMP_WAIT_POLICY=PASSIVE"
+                       PASS_REGULAR_EXPRESSION "gradient_smooth_step +completed")
 endif()
