@@ -13,18 +13,23 @@ endif()
 
 option(PDLAB_BUILD_TESTS "Build the doctest suite" ON)
 option(PDLAB_BUILD_BENCH "Build the Google Benchmark programs" ON)
-# The Python package pdlab (python/, docs/python.md): on when pybind11 is found (Debian's
-# pybind11-dev, against /usr/bin/python3).
-set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "the interpreter the Python package is built for")
-find_package(Python3 COMPONENTS Interpreter Development.Module QUIET)
-find_package(pybind11 CONFIG QUIET)
-option(PDLAB_BUILD_PYTHON "Build the Python package pdlab (pybind11)" ${pybind11_FOUND})
 # libFuzzer target for the experiment loader (tests/fuzz/); clang only, so OFF by default.
 option(PDLAB_BUILD_FUZZ "Build the libFuzzer target (needs clang)" OFF)
 if(PDLAB_BUILD_FUZZ)
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -g)
   add_link_options(-fsanitize=address,undefined)
 endif()
+# The Python package pdlab (python/, docs/python.md): on when pybind11 is found (Debian's
+# pybind11-dev, against /usr/bin/python3), except in sanitizer builds (the fuzz target, .ci/run's
+# ASan suite): a module built with -fsanitize cannot be loaded by an uninstrumented interpreter.
+set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "the interpreter the Python package is built for")
+find_package(Python3 COMPONENTS Interpreter Development.Module QUIET)
+find_package(pybind11 CONFIG QUIET)
+set(PDLAB_PYTHON_DEFAULT ${pybind11_FOUND})
+if(PDLAB_BUILD_FUZZ OR CMAKE_CXX_FLAGS MATCHES "-fsanitize")
+  set(PDLAB_PYTHON_DEFAULT OFF)
+endif()
+option(PDLAB_BUILD_PYTHON "Build the Python package pdlab (pybind11)" ${PDLAB_PYTHON_DEFAULT})
 
 find_package(SUNDIALS REQUIRED COMPONENTS arkode nvecserial)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)

@@ -1,7 +1,8 @@
 # The Python package pdlab: the compiled module _pdlab (pybind11, against Debian's
 # /usr/bin/python3) and the pure-Python files around it, laid out as an importable package in
 # BUILD/python/pdlab/ and installed into PREFIX/lib/python3.X/dist-packages/pdlab/.
-pybind11_add_module(_pdlab MODULE src/module.cpp src/experiment.cpp src/sweep.cpp src/plugins.cpp)
+# NO_EXTRAS: no LTO or stripping; the module is thin glue around libpdlab.
+pybind11_add_module(_pdlab MODULE NO_EXTRAS src/module.cpp src/experiment.cpp src/sweep.cpp src/plugins.cpp)
 target_link_libraries(_pdlab PRIVATE pdlab_core)
 set(PDLAB_PY_PACKAGE_DIR ${PROJECT_BINARY_DIR}/python/pdlab)
 set_target_properties(_pdlab PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${PDLAB_PY_PACKAGE_DIR})
