@@ -78,3 +78,25 @@ def test_python_plugin_change_reruns(base, tmp_path):
         return a + (b - a) * t * t
     t = pdlab.sweep(base, grid, out=out)
     assert not t["skipped"][0] and t["status"][0] == "completed"
+
+
+def test_ctrl_c_stops_the_sweep(base, tmp_path):
+    """SIGINT while the first variant sets up: it stops at its first step, the others never
+    start, and the sweep raises pdlab.InterruptedError with the table so far."""
+    import os
+    import signal
+    sent = []
+
+    @pdlab.gradient_law("sweep_interrupting")
+    def law(a, b, t):
+        if not sent:
+            sent.append(1)
+            os.kill(os.getpid(), signal.SIGINT)
+        return a + (b - a) * t
+    with pytest.raises(pdlab.InterruptedError) as e:
+        pdlab.sweep(base, {"material.gradient": ["sweep_interrupting", "linear", "exponential"]}, out=tmp_path / "i")
+    t = e.value.result
+    assert e.value.exit_code == 130 and len(t) == 3
+    assert not (t["status"] == "completed").any()
+    assert (tmp_path / "i" / "gradient_linear.log").read_text().startswith("pdlab: interrupted: not started")
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
