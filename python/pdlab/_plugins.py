@@ -13,11 +13,11 @@ _registered = {}  # "family/name" -> (function, params): the code a sweep's resu
 
 
 def _kind_of(value):
+    """A default's kind: a number is a real (2 reads as 2.0; an integer parameter says
+    kind="integer" or int), a bool a bool, a str a string."""
     if isinstance(value, bool):
         return "bool"
-    if isinstance(value, int):
-        return "integer"
-    if isinstance(value, float):
+    if isinstance(value, (int, float)):
         return "real"
     if isinstance(value, str):
         return "string"

@@ -68,13 +68,16 @@ def test_parameters_are_keyword_arguments():
                pdlab.Experiment(RS, set={**COARSE, "material.gradient": "py_power"}))
     seen = set()
 
-    @pdlab.gradient_law("py_record", params={"k": 3, "label": "x", "flag": False})
-    def rec(p0, p1, t, k, label, flag):
-        seen.add((type(k), k, label, flag))
+    @pdlab.gradient_law("py_record", params={"k": {"default": 3, "kind": int}, "r": 2, "label": "x", "flag": False,
+                                             "needed": float})
+    def rec(p0, p1, t, k, r, label, flag, needed):
+        seen.add((type(k), k, type(r), r, label, flag, needed))
         return p0 + (p1 - p0) * t
     pdlab.Experiment(RS, set={**COARSE, "material.gradient": "py_record", "material.py_record.k": 7,
-                              "material.py_record.flag": True}).check()
-    assert seen == {(int, 7, "x", True)}
+                              "material.py_record.flag": True, "material.py_record.needed": 0.5}).check()
+    assert seen == {(int, 7, float, 2.0, "x", True, 0.5)}
+    with pytest.raises(pdlab.InputError, match="needed"):
+        pdlab.Experiment(RS, set={**COARSE, "material.gradient": "py_record"})
 
 
 def test_parameter_errors_are_input_errors():
