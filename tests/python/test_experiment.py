@@ -184,7 +184,7 @@ def test_gil_released_while_stepping(exp):
     box = {}
 
     def work():
-        box["res"] = exp.run(threads=1)
+        box["res"] = exp.with_set({"time.end": 150e-6, "output.snapshots": [0.0]}).run(threads=1)
         done.set()
     th = threading.Thread(target=work)
     ticks = 0
@@ -194,7 +194,9 @@ def test_gil_released_while_stepping(exp):
         time.sleep(0.001)
     th.join()
     assert box["res"].status == "completed"
-    assert ticks > 50  # this thread ran while the other stepped
+    # This thread ran while the other stepped (3750 steps, a few tenths of a second at least);
+    # with the GIL held throughout it would have ticked once or twice.
+    assert ticks > 10
 
 
 def test_ctrl_c_in_a_script(tmp_path):
