@@ -6,17 +6,16 @@ one of them written in Python. About half a minute on two cores.
 
     /usr/bin/python3 examples/python_notebook.py [OUT]      (pictures in OUT, default out/python_notebook)
 """
-# %% set-up
+# %% set-up: pdlab before matplotlib, so that its OpenMP threads sleep when idle (docs/python.md)
 import math
 import sys
 from pathlib import Path
 
+import pdlab
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-
-import pdlab  # noqa: E402
 
 out = Path(sys.argv[1] if len(sys.argv) > 1 else "out/python_notebook")
 out.mkdir(parents=True, exist_ok=True)

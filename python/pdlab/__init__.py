@@ -16,10 +16,29 @@ import sys
 import tomllib
 from pathlib import Path
 
+
+
+def _openmp_loaded():
+    try:
+        with open("/proc/self/maps") as fh:
+            return "libgomp" in fh.read()
+    except OSError:
+        return False
+
+
 # Idle OpenMP threads sleep instead of spinning, as for the pdlab command (main.cpp): spinning
 # threads of one job steal the cores of the other on a shared machine. libgomp reads this when it
-# loads, so it is set before the compiled module is imported.
-os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+# loads, so it is set before the compiled module is imported; if another module loaded libgomp
+# first (Debian's PIL does, and matplotlib imports PIL), it is too late, and runs on two threads
+# of a busy 2-core machine were measured 3-5 times slower: say so once.
+if "OMP_WAIT_POLICY" not in os.environ:
+    if _openmp_loaded():
+        import warnings
+        warnings.warn("pdlab: OpenMP (libgomp) was loaded by another module before pdlab (matplotlib through PIL, "
+                      "for one), so its idle threads spin: runs on several threads can be several times slower on a "
+                      "busy machine; import pdlab first, or set OMP_WAIT_POLICY=PASSIVE in the environment",
+                      RuntimeWarning, stacklevel=2)
+    os.environ["OMP_WAIT_POLICY"] = "PASSIVE"
 
 from . import _pdlab  # noqa: E402
 from ._errors import Error, InputError, InterruptedError, RunError, UnstableError, for_run  # noqa: E402,A004

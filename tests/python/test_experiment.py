@@ -220,3 +220,16 @@ def test_ctrl_c_in_a_script(tmp_path):
     p.send_signal(signal.SIGINT)
     out, _ = p.communicate(timeout=60)
     assert p.returncode == 130 and out.strip() == "interrupted 130 interrupted"
+
+
+def test_openmp_wait_policy_set_or_warned():
+    """pdlab sets OMP_WAIT_POLICY=PASSIVE before libgomp loads, and warns when another module
+    (matplotlib, through Debian's PIL) loaded libgomp first."""
+    env = {k: v for k, v in os.environ.items() if k != "OMP_WAIT_POLICY"}
+
+    def py(code):
+        return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    first = py("import os, pdlab, matplotlib; print(os.environ['OMP_WAIT_POLICY'])")
+    assert first.returncode == 0 and first.stdout.strip() == "PASSIVE" and "RuntimeWarning" not in first.stderr
+    late = py("import matplotlib, PIL.Image, pdlab")
+    assert late.returncode == 0 and "RuntimeWarning: pdlab: OpenMP (libgomp) was loaded" in late.stderr
