@@ -121,3 +121,22 @@ if(PDLAB_MPI AND MPIEXEC_EXECUTABLE AND NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
                    ${CMAKE_CURRENT_BINARY_DIR}/mpi_identity)
   set_tests_properties(test_mpi PROPERTIES LABELS mpi TIMEOUT 300 ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
 endif()
+
+# The Python package (python/, docs/python.md): pytest under Debian's interpreter, one ctest test
+# per file, with this build's package first on the path.
+if(PDLAB_BUILD_PYTHON)
+  foreach(area experiment sweep plugins)
+    add_test(NAME python_${area}
+             COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python/test_${area}.py
+             WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+    set_tests_properties(python_${area} PROPERTIES LABELS python TIMEOUT 300
+                         ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;PDLAB_EXE=$<TARGET_FILE:pdlab>;OMP_WAIT_POLICY=PASSIVE")
+  endforeach()
+  # The example runs as written (its pictures and sweep under the build tree).
+  add_test(NAME python_example COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/examples/python_notebook.py
+                                       ${CMAKE_CURRENT_BINARY_DIR}/python_example
+           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(python_example PROPERTIES LABELS python TIMEOUT 300
+                       ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;OMP_WAIT_POLICY=PASSIVE"
+                       PASS_REGULAR_EXPRESSION "gradient_smooth_step +completed")
+endif()
