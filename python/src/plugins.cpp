@@ -62,6 +62,9 @@ struct Call {
         case ParamSpec::Kind::Integer: kw[k] = pv.integer(s.name); break;
         case ParamSpec::Kind::Bool: kw[k] = pv.boolean(s.name); break;
         case ParamSpec::Kind::String: kw[k] = pv.string(s.name); break;
+        case ParamSpec::Kind::Reals: kw[k] = pyb::cast(pv.reals(s.name)); break;
+        case ParamSpec::Kind::Pairs: kw[k] = pyb::cast(pv.pairs(s.name)); break;
+        case ParamSpec::Kind::Strings: kw[k] = pyb::cast(pv.string_list(s.name)); break;
       }
     }
     kwargs = std::make_shared<PyRef>(std::move(kw));
