@@ -79,4 +79,26 @@ void no_points_selected(const Load::SetupContext& ctx, const std::string& key, c
                    fmt::format("the load selects no points: {} (spacing {} m)", detail, ctx.points.dx));
 }
 
+ParamSpec box_param_spec() {
+  return {"box", ParamSpec::Kind::Pairs, std::nullopt, "m", "[[x0, y0], [x1, y1]]: the points whose cell centre lies in it",
+          std::nullopt, std::nullopt, {}, false, 2};
+}
+
+ParamSpec vector_param_spec(const std::string& name, const std::string& unit, const std::string& doc) {
+  return {name, ParamSpec::Kind::Reals, std::nullopt, unit, doc, std::nullopt, std::nullopt, {}, false, 2};
+}
+
+void check_box_load(const ParamValues& p, const ExperimentConfig& c, Section& s) {
+  check_box(p, "box", c, s);
+  check_history(p, s);
+}
+
+BoxLoad::BoxLoad(const ParamValues& p) : box_(box_of(p, "box")) {}
+
+std::vector<uint32_t> BoxLoad::select(const SetupContext& c) {
+  std::vector<uint32_t> idx = points_in_box(c.points, box_);
+  if (idx.empty()) no_points_selected(c, "box", "no cell centre lies in the box");
+  return idx;
+}
+
 }  // namespace pdlab

@@ -9,15 +9,9 @@
 namespace pdlab {
 namespace {
 
-class Displacement final : public Load {
+class Displacement final : public BoxLoad {
 public:
-  explicit Displacement(const ParamValues& p) : box_(box_of(p, "box")), d_(p.reals("displacement")), history_(history_of(p)) {}
-
-  std::vector<uint32_t> select(const SetupContext& c) override {
-    std::vector<uint32_t> idx = points_in_box(c.points, box_);
-    if (idx.empty()) no_points_selected(c, "box", "no cell centre lies in the box");
-    return idx;
-  }
+  explicit Displacement(const ParamValues& p) : BoxLoad(p), d_(p.reals("displacement")), history_(history_of(p)) {}
 
   Action at(double t) const override {
     Action a;
@@ -29,30 +23,21 @@ public:
   std::vector<double> breakpoints() const override { return history_.corners(); }
 
 private:
-  Box box_;
   std::vector<double> d_;
   History history_;
 };
 
-void check(const ParamValues& p, const ExperimentConfig& c, Section& s) {
-  check_box(p, "box", c, s);
-  check_history(p, s);
-}
-
 }  // namespace
 
 void register_displacement_load() {
-  using K = ParamSpec::Kind;
   std::vector<ParamSpec> params = {
-      {"box", K::Pairs, std::nullopt, "m", "[[x0, y0], [x1, y1]]: the points whose cell centre lies in it", std::nullopt,
-       std::nullopt, {}, false, 2},
-      {"displacement", K::Reals, std::nullopt, "m", "[ux, uy]: the prescribed displacement at factor 1", std::nullopt,
-       std::nullopt, {}, false, 2},
+      box_param_spec(),
+      vector_param_spec("displacement", "m", "[ux, uy]: the prescribed displacement at factor 1"),
       history_param_spec(),
   };
   Registry<Load>::instance().add({"displacement", "prescribed displacement x history in a box (both components; work counted)",
                                   "a kinematic boundary condition", std::move(params),
-                                  [](const ParamValues& p) { return std::make_unique<Displacement>(p); }, check});
+                                  [](const ParamValues& p) { return std::make_unique<Displacement>(p); }, check_box_load});
 }
 
 }  // namespace pdlab

@@ -7,22 +7,16 @@
 namespace pdlab {
 namespace {
 
-class Fixed final : public Load {
+class Fixed final : public BoxLoad {
 public:
-  explicit Fixed(const ParamValues& p) : box_(box_of(p, "box")) {
+  explicit Fixed(const ParamValues& p) : BoxLoad(p) {
     for (const auto& c : p.string_list("components")) mask_ |= c == "x" ? 1 : 2;
   }
 
-  std::vector<uint32_t> select(const SetupContext& c) override {
-    std::vector<uint32_t> idx = points_in_box(c.points, box_);
-    if (idx.empty()) no_points_selected(c, "box", "no cell centre lies in the box");
-    return idx;
-  }
   Action at(double) const override { return {}; }
   uint8_t prescribed() const override { return mask_; }
 
 private:
-  Box box_;
   uint8_t mask_ = 0;
 };
 
@@ -36,8 +30,7 @@ void check(const ParamValues& p, const ExperimentConfig& c, Section& s) {
 void register_fixed_load() {
   using K = ParamSpec::Kind;
   std::vector<ParamSpec> params = {
-      {"box", K::Pairs, std::nullopt, "m", "[[x0, y0], [x1, y1]]: the points whose cell centre lies in it", std::nullopt,
-       std::nullopt, {}, false, 2},
+      box_param_spec(),
       {"components", K::Strings, "[\"x\", \"y\"]", "", "the components held at zero", std::nullopt, std::nullopt, {"x", "y"}},
   };
   Registry<Load>::instance().add({"fixed", "u = v = 0 in a box, in the chosen components (a support)",

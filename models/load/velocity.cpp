@@ -8,15 +8,9 @@
 namespace pdlab {
 namespace {
 
-class Velocity final : public Load {
+class Velocity final : public BoxLoad {
 public:
-  explicit Velocity(const ParamValues& p) : box_(box_of(p, "box")), v_(p.reals("velocity")), history_(history_of(p)) {}
-
-  std::vector<uint32_t> select(const SetupContext& c) override {
-    std::vector<uint32_t> idx = points_in_box(c.points, box_);
-    if (idx.empty()) no_points_selected(c, "box", "no cell centre lies in the box");
-    return idx;
-  }
+  explicit Velocity(const ParamValues& p) : BoxLoad(p), v_(p.reals("velocity")), history_(history_of(p)) {}
 
   Action at(double t) const override {
     Action a;
@@ -28,30 +22,21 @@ public:
   std::vector<double> breakpoints() const override { return history_.corners(); }
 
 private:
-  Box box_;
   std::vector<double> v_;
   History history_;
 };
 
-void check(const ParamValues& p, const ExperimentConfig& c, Section& s) {
-  check_box(p, "box", c, s);
-  check_history(p, s);
-}
-
 }  // namespace
 
 void register_velocity_load() {
-  using K = ParamSpec::Kind;
   std::vector<ParamSpec> params = {
-      {"box", K::Pairs, std::nullopt, "m", "[[x0, y0], [x1, y1]]: the points whose cell centre lies in it", std::nullopt,
-       std::nullopt, {}, false, 2},
-      {"velocity", K::Reals, std::nullopt, "m/s", "[vx, vy]: the prescribed velocity at factor 1", std::nullopt,
-       std::nullopt, {}, false, 2},
+      box_param_spec(),
+      vector_param_spec("velocity", "m/s", "[vx, vy]: the prescribed velocity at factor 1"),
       history_param_spec(),
   };
   Registry<Load>::instance().add({"velocity", "prescribed velocity x history in a box (both components; work counted)",
                                   "a kinematic boundary condition (e.g. Silling 2003's Kalthoff-Winkler impact)",
-                                  std::move(params), [](const ParamValues& p) { return std::make_unique<Velocity>(p); }, check});
+                                  std::move(params), [](const ParamValues& p) { return std::make_unique<Velocity>(p); }, check_box_load});
 }
 
 }  // namespace pdlab

@@ -34,6 +34,23 @@ std::vector<uint32_t> points_on_edge(const Points& P, const std::string& edge, d
 // The length of an edge of the plate as the experiment gives it [m].
 double edge_length(const ExperimentConfig& cfg, const std::string& edge);
 
+// The ParamSpecs of a load's `box` ([[x0, y0], [x1, y1]], required) and of a required 2-vector
+// parameter ([a, b] in `unit`, `doc` saying what it is at factor 1).
+ParamSpec box_param_spec();
+ParamSpec vector_param_spec(const std::string& name, const std::string& unit, const std::string& doc);
+// Checks at file reading of a box load: its box, and its history where it takes one.
+void check_box_load(const ParamValues& p, const ExperimentConfig& cfg, Section& s);
+
+// A load that acts on the points whose cell centre lies in its `box` parameter.
+class BoxLoad : public Load {
+public:
+  explicit BoxLoad(const ParamValues& p);
+  std::vector<uint32_t> select(const SetupContext& ctx) override;
+
+private:
+  Box box_;
+};
+
 // Throws the InputError of a load that selects no points, naming ctx.key.`key` and its line.
 [[noreturn]] void no_points_selected(const Load::SetupContext& ctx, const std::string& key, const std::string& detail);
 
