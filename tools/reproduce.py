@@ -13,6 +13,7 @@ Runs under Debian's /usr/bin/python3 (python3-numpy, -h5py, -matplotlib, -markdo
 import argparse
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -223,9 +224,9 @@ def first_arrival(s):
 
 
 def lookup(obj, key):
-    """obj at a dotted key of summary.json ('probes.bottom.arrival_time'), or None."""
+    """obj at a dotted key of summary.json ('crack.cracks.0.angle'; integers index lists), or None."""
     for part in key.split("."):
-        if isinstance(obj, list) and part.isdigit() and int(part) < len(obj):
+        if isinstance(obj, list) and re.fullmatch(r"-?\d+", part) and -len(obj) <= int(part) < len(obj):
             obj = obj[int(part)]
         elif isinstance(obj, dict) and part in obj:
             obj = obj[part]

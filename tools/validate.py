@@ -191,16 +191,7 @@ def missing_note(d):
     return "" if not d[2] else f"; crack {', '.join(map(str, d[2]))} did not grow in one of them"
 
 
-def lookup(obj, key):
-    """obj at a dotted key of summary.json ('crack.cracks.0.angle'; integers index lists), or None."""
-    for part in key.split("."):
-        if isinstance(obj, list) and re.fullmatch(r"-?\d+", part) and -len(obj) <= int(part) < len(obj):
-            obj = obj[int(part)]
-        elif isinstance(obj, dict) and part in obj:
-            obj = obj[part]
-        else:
-            return None
-    return obj
+lookup = reproduce.lookup  # obj at a dotted key of summary.json, or None
 
 
 # ---------------------------------------------------------------------------------------------

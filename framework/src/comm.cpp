@@ -61,26 +61,19 @@ void abort(int code) {
   std::exit(code);
 }
 
-double sum(double v) {
-  if (g_size > 1) MPI_Allreduce(MPI_IN_PLACE, &v, 1, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
+namespace {
+template <class T>
+T all_reduce(T v, MPI_Datatype type, MPI_Op op) {
+  if (g_size > 1) MPI_Allreduce(MPI_IN_PLACE, &v, 1, type, op, MPI_COMM_WORLD);
   return v;
 }
-uint64_t sum(uint64_t v) {
-  if (g_size > 1) MPI_Allreduce(MPI_IN_PLACE, &v, 1, MPI_UINT64_T, MPI_SUM, MPI_COMM_WORLD);
-  return v;
-}
-double min(double v) {
-  if (g_size > 1) MPI_Allreduce(MPI_IN_PLACE, &v, 1, MPI_DOUBLE, MPI_MIN, MPI_COMM_WORLD);
-  return v;
-}
-double max(double v) {
-  if (g_size > 1) MPI_Allreduce(MPI_IN_PLACE, &v, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
-  return v;
-}
-int max(int v) {
-  if (g_size > 1) MPI_Allreduce(MPI_IN_PLACE, &v, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
-  return v;
-}
+}  // namespace
+
+double sum(double v) { return all_reduce(v, MPI_DOUBLE, MPI_SUM); }
+uint64_t sum(uint64_t v) { return all_reduce(v, MPI_UINT64_T, MPI_SUM); }
+double min(double v) { return all_reduce(v, MPI_DOUBLE, MPI_MIN); }
+double max(double v) { return all_reduce(v, MPI_DOUBLE, MPI_MAX); }
+int max(int v) { return all_reduce(v, MPI_INT, MPI_MAX); }
 bool any(bool v) { return max(v ? 1 : 0) != 0; }
 
 double ordered_sum(const std::function<double(double)>& more) {
