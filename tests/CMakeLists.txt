@@ -18,6 +18,7 @@ pdlab_test(test_verification verification test_verification.cpp)
 pdlab_test(test_config config test_config.cpp)
 pdlab_test(test_arkode verification test_arkode.cpp)
 pdlab_test(test_cracks verification test_cracks.cpp)
+pdlab_test(test_state_based verification test_state_based.cpp)
 pdlab_test(test_registry registry test_registry.cpp)
 
 
