@@ -21,6 +21,15 @@
 //                     the stepping outside the model's calls), and after each run the cost of the
 //                     point updates folded into a step (step / fused pass - 1, interleaved with the
 //                     same step done in turn); medians over the repetitions
+// The state-based right-hand side (rhs = "state_based", models/rhs/state_based.cpp: two passes,
+// dilatation then force) on the same plate, beside the bond-based one in the same run:
+//   BM_sb_fused       break_and_accelerate(): the dilatation pass with the break test, then the
+//                     force pass (what each velocity-Verlet step costs the model), mixed, widest SIMD
+//   BM_sb_rhs         precompute() + acceleration(): one evaluation without breaking (ARKODE stages)
+//   BM_sb_fused_avx2, BM_sb_fused_scalar   the same loops forced to a narrower instruction set
+//   BM_sb_fused_double  with [model.state_based] precision = "double"
+//   BM_sb_energy      strain_energy_density() (double)
+//   BM_sb_whole_run   `pdlab run experiments/rousseau_single.toml --set model.rhs="state_based"`
 // `pdlab bench` runs this with --benchmark_repetitions (default 5) and this program then prints a
 // summary of the medians: rates per thread count, ratios against the plain loops, the framework's
 // share of a run, peak memory and bytes per bond.
@@ -60,8 +69,12 @@ pdlab::System& paper_plate(const std::string& overrides = "") {
   static std::map<std::string, std::unique_ptr<pdlab::System>> plates;
   auto& sys = plates[overrides];
   if (!sys) {
-    std::vector<std::string> ov;
-    if (!overrides.empty()) ov.push_back(overrides);
+    std::vector<std::string> ov;  // one override per line
+    for (size_t a = 0; a < overrides.size();) {
+      const size_t b = std::min(overrides.find('\n', a), overrides.size());
+      ov.push_back(overrides.substr(a, b - a));
+      a = b + 1;
+    }
     sys = std::make_unique<pdlab::System>(pdlab::load_experiment(kExperiment, ov));
     std::mt19937 rng(1);
     std::uniform_real_distribution<double> d(-1e-7, 1e-7);  // small random displacements [m]
@@ -121,6 +134,41 @@ void BM_rhs(benchmark::State& st) { rhs(st, ""); }
 void BM_rhs_avx2(benchmark::State& st) { rhs(st, "model.bond_based.simd=\"avx2\""); }
 void BM_rhs_scalar(benchmark::State& st) { rhs(st, "model.bond_based.simd=\"scalar\""); }
 void BM_fused_double(benchmark::State& st) { fused(st, "model.bond_based.precision=\"double\""); }
+
+const std::string kStateBased = "model.rhs=\"state_based\"";
+void BM_sb_fused(benchmark::State& st) { fused(st, kStateBased); }
+void BM_sb_fused_avx2(benchmark::State& st) { fused(st, kStateBased + "\nmodel.state_based.simd=\"avx2\""); }
+void BM_sb_fused_scalar(benchmark::State& st) { fused(st, kStateBased + "\nmodel.state_based.simd=\"scalar\""); }
+void BM_sb_fused_double(benchmark::State& st) { fused(st, kStateBased + "\nmodel.state_based.precision=\"double\""); }
+
+// One evaluation as the System makes it for a model with a precompute pass (ARKODE's stages).
+void BM_sb_rhs(benchmark::State& st) {
+  omp_set_num_threads(static_cast<int>(st.range(0)));
+  pdlab::System* plate = plate_or_skip(st, kStateBased);
+  if (!plate) return;
+  pdlab::System& S = *plate;
+  std::vector<double> a(2 * S.n());
+  S.rhs_model->precompute(S.u());
+  S.rhs_model->acceleration(S.u(), a.data());
+  for (auto _ : st) {
+    S.rhs_model->precompute(S.u());
+    S.rhs_model->acceleration(S.u(), a.data());
+    benchmark::DoNotOptimize(a.data());
+  }
+  count(st, static_cast<double>(S.bonds.size()));
+}
+
+void BM_sb_energy(benchmark::State& st) {
+  omp_set_num_threads(static_cast<int>(st.range(0)));
+  pdlab::System& S = paper_plate(kStateBased);
+  std::vector<double> W(S.n());
+  S.rhs_model->strain_energy_density(S.u(), W.data());
+  for (auto _ : st) {
+    S.rhs_model->strain_energy_density(S.u(), W.data());
+    benchmark::DoNotOptimize(W.data());
+  }
+  count(st, static_cast<double>(S.bonds.size()));
+}
 
 void BM_energy(benchmark::State& st) {
   omp_set_num_threads(static_cast<int>(st.range(0)));
@@ -391,6 +439,36 @@ void BM_whole_run(benchmark::State& st) {
   st.counters["peak_rss_bytes"] = maxrss;
 }
 
+// The paper's run with the state-based model: process wall time, stepping time and rate.
+void BM_sb_whole_run(benchmark::State& st) {
+  const int threads = static_cast<int>(st.range(0));
+  const std::string out = "/tmp/pdlab_bench_sb_run_" + std::to_string(getpid());
+  double wall = 0, stepping = 0, setup = 0, model = 0, evals = 0, bonds = 0;
+  try {
+    for (auto _ : st) {
+      const ChildRun r = run_child(threads, out, {kStateBased});
+      st.SetIterationTime(r.wall);
+      const auto& s = r.summary;
+      wall += r.wall;
+      stepping += s["wall_time_s"].get<double>();
+      setup += s["setup_time_s"].get<double>();
+      model += s["model_time_s"].get<double>();
+      evals += s["rhs_evaluations"].get<double>();
+      bonds = s["directed_bonds"].get<double>();
+    }
+  } catch (const std::exception& e) {
+    st.SkipWithError(e.what());
+  }
+  std::filesystem::remove_all(out);
+  const double n = static_cast<double>(std::max<benchmark::IterationCount>(st.iterations(), 1));
+  st.counters["process_wall_s"] = wall / n;
+  st.counters["stepping_s"] = stepping / n;
+  st.counters["setup_s"] = setup / n;
+  st.counters["model_s"] = model / n;
+  st.counters["bond_updates_per_s"] = stepping > 0 ? evals * bonds / stepping : 0.0;
+  st.counters["bonds"] = bonds;
+}
+
 // Keeps the median of each benchmark (name -> seconds per iteration, counters).
 class Collector : public benchmark::ConsoleReporter {
 public:
@@ -436,7 +514,13 @@ void print_summary(const Collector& c) {
                            {"BM_energy", "strain energy density, mixed"},
                            {"BM_register_limit", "arithmetic limit (registers only)"},
                            {"BM_plain_fused", "plain fused loop (issue 8)"},
-                           {"BM_reference_loop", "textbook double loop"}};
+                           {"BM_reference_loop", "textbook double loop"},
+                           {"BM_sb_fused", "state-based: break + dil. + force"},
+                           {"BM_sb_rhs", "state-based: dil. + force"},
+                           {"BM_sb_fused_avx2", "state-based: break+dil.+force, AVX2"},
+                           {"BM_sb_fused_scalar", "state-based: b+d+f, SSE2"},
+                           {"BM_sb_fused_double", "state-based: b+d+f, double"},
+                           {"BM_sb_energy", "state-based: energy density"}};
   for (const auto& row : rows) {
     const double r1 = rate(get(row[0], 1)), r2 = rate(get(row[0], 2));
     if (r1 == 0 && r2 == 0) continue;
@@ -453,6 +537,21 @@ void print_summary(const Collector& c) {
     if (f > 0 && p > 0 && ref > 0)
       std::printf("ratio, %d thread%s: RHS alone / plain fused loop %.2f, / textbook loop %.2f\n", t, t > 1 ? "s" : "",
                   f / p, f / ref);
+  }
+  for (int t : {1, 2}) {
+    const double sb = rate(get("BM_sb_fused", t)), bb = rate(get("BM_fused", t));
+    if (sb > 0 && bb > 0)
+      std::printf("ratio, %d thread%s: state-based / bond-based, each its velocity-Verlet pass(es) (break + force): %.3f\n",
+                  t, t > 1 ? "s" : "", sb / bb);
+  }
+  for (int t : {1, 2}) {
+    const Collector::Result* w = get("BM_sb_whole_run", t);
+    if (!w) continue;
+    const auto& C = w->counters;
+    std::printf("whole run, state-based, %d thread%s: pdlab run %.2f s wall (setup %.2f s, stepping %.2f s, model %.2f s), "
+                "%.3g bond updates/s over the stepping\n",
+                t, t > 1 ? "s" : "", C.at("process_wall_s").value, C.at("setup_s").value, C.at("stepping_s").value,
+                C.at("model_s").value, C.at("bond_updates_per_s").value);
   }
   for (int t : {1, 2}) {
     const Collector::Result* w = get("BM_whole_run", t);
@@ -482,7 +581,14 @@ void print_summary(const Collector& c) {
 // BM_whole_run first: a forked child records its parent's resident memory as its own peak
 // (Linux counts the old address space at exec), so it runs before any plate is built here.
 BENCHMARK(BM_whole_run)->Arg(1)->Arg(2)->UseManualTime()->Iterations(1)->Unit(benchmark::kSecond);
+BENCHMARK(BM_sb_whole_run)->Arg(1)->Arg(2)->UseManualTime()->Iterations(1)->Unit(benchmark::kSecond);
 BENCHMARK(BM_fused)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_sb_fused)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_sb_rhs)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_sb_fused_avx2)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_sb_fused_scalar)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_sb_fused_double)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_sb_energy)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_rhs)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_rhs_avx2)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_rhs_scalar)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);

@@ -103,12 +103,15 @@ struct Loops {
   std::vector<bondk::Unit> units;
   std::vector<uint64_t> cost;  // cost of the units before each one (the thread split)
   bondk::avec<int32_t> dj;
-  bondk::avec<Real> xx, xy, len, len2, kd, kmu, kb, thr, ux, uy, X, Z;
+  bondk::avec<Real> xx, xy, len, len2, c8;  // the template pool
+  bondk::avec<Real> kd, kmu, thr;            // per bond
+  bondk::avec<Real> ux, uy, im, X, Z;            // per point
   statek::Rows<Real> R;
 };
 
 // Row templates (rows with bitwise-identical geometry share one) and work units: the bond-based
-// model's layout (bond_kernels.hpp), in precision Real. Returns the per-bond slots used.
+// model's layout (bond_kernels.hpp), in precision Real, with 8 / |xi| (from the template's |xi|)
+// in the template. Returns the per-bond slots used.
 template <class Real>
 uint32_t build_units(const Points& P, const BondFamily& B, Loops<Real>& L) {
   constexpr uint32_t K = bondk::kLanes;
@@ -117,7 +120,7 @@ uint32_t build_units(const Points& P, const BondFamily& B, Loops<Real>& L) {
   std::unordered_map<std::string, uint32_t> seen;
   std::vector<uint32_t> tid(n), tstart;
   std::string key;
-  L.dj.clear(), L.xx.clear(), L.xy.clear(), L.len.clear(), L.len2.clear();
+  L.dj.clear(), L.xx.clear(), L.xy.clear(), L.len.clear(), L.len2.clear(), L.c8.clear();
   for (uint32_t i = 0; i < n; ++i) {
     key.clear();
     for (uint32_t k = B.offset[i]; k < B.offset[i + 1]; ++k) {
@@ -141,6 +144,7 @@ uint32_t build_units(const Points& P, const BondFamily& B, Loops<Real>& L) {
           std::memcpy(e, key.data() + stride * b + sizeof dj, sizeof e);
         }
         L.dj.push_back(dj), L.xx.push_back(e[0]), L.xy.push_back(e[1]), L.len.push_back(e[2]), L.len2.push_back(e[3]);
+        L.c8.push_back(Real(8) / e[2]);
       }
     }
     tid[i] = it->second;
@@ -162,7 +166,7 @@ uint32_t build_units(const Points& P, const BondFamily& B, Loops<Real>& L) {
         for (uint32_t r = s; r < s + m; ++r) {
           L.units.push_back({r, 0, nb, tstart[tid[i]], pk});
           pk += padded(nb);
-          L.cost.push_back(L.cost.back() + 2 * padded(nb));  // gathers: about twice a group's cost
+          L.cost.push_back(L.cost.back() + 4 * nb);  // bond by bond: about four times a group lane's cost
         }
       }
       s += m;
@@ -308,32 +312,39 @@ void StateBased<Real>::bond_constants(const SetupContext& ctx) {
   }
 }
 
-// W_i in double (header comment), theta from the intact bonds at u.
+// W_i in double (header comment), theta from the intact bonds at u; each bond's extension once.
 template <class Real>
 void StateBased<Real>::strain_energy_density(const double* u, double* W) const {
   const BondFamily& B = *B_;
   const double* X = P_->x.data();
   const double* Y = P_->y.data();
   const long n = static_cast<long>(P_->n);
-  const auto ext = [&](long i, uint32_t k) {
-    const uint32_t j = B.nbr[k];
-    const double ex = (X[j] - X[i]) + (u[2 * j] - u[2 * i]);
-    const double ey = (Y[j] - Y[i]) + (u[2 * j + 1] - u[2 * i + 1]);
-    return std::sqrt(ex * ex + ey * ey) - B.len[k];
-  };
-#pragma omp parallel for schedule(static)
-  for (long i = 0; i < n; ++i) {
-    double S = 0;
-    for (uint32_t k = B.offset[i]; k < B.offset[i + 1]; ++k)
-      if (!B.broken[k]) S += kd_[k] * ext(i, k);
-    const double th = 2 * S * inv_m_[i];
-    double w = 0;
-    for (uint32_t k = B.offset[i]; k < B.offset[i + 1]; ++k)
-      if (!B.broken[k]) {
-        const double ed = ext(i, k) - 0.5 * th * B.len[k];
-        w += mu_[k] * om_[k] * ed * ed;
+  uint32_t widest = 0;
+  for (long i = 0; i < n; ++i) widest = std::max(widest, B.offset[i + 1] - B.offset[i]);
+#pragma omp parallel
+  {
+    std::vector<double> ext(widest);
+#pragma omp for schedule(static)
+    for (long i = 0; i < n; ++i) {
+      const uint32_t k0 = B.offset[i], k1 = B.offset[i + 1];
+      double S = 0;
+      for (uint32_t k = k0; k < k1; ++k) {
+        const uint32_t j = B.nbr[k];
+        const double ex = (X[j] - X[i]) + (u[2 * j] - u[2 * i]);
+        const double ey = (Y[j] - Y[i]) + (u[2 * j + 1] - u[2 * i + 1]);
+        const double e = std::sqrt(ex * ex + ey * ey) - B.len[k];
+        ext[k - k0] = e;
+        if (!B.broken[k]) S += kd_[k] * e;
       }
-    W[i] = 0.5 * kp_[i] * th * th + 4 * inv_m_[i] * w;
+      const double th = 2 * S * inv_m_[i];
+      double w = 0;
+      for (uint32_t k = k0; k < k1; ++k)
+        if (!B.broken[k]) {
+          const double ed = ext[k - k0] - 0.5 * th * B.len[k];
+          w += mu_[k] * om_[k] * ed * ed;
+        }
+      W[i] = 0.5 * kp_[i] * th * th + 4 * inv_m_[i] * w;
+    }
   }
 }
 
@@ -372,11 +383,11 @@ void StateBased<Real>::prepare() const {
   const uint32_t n = static_cast<uint32_t>(P.n);
   constexpr uint32_t K = bondk::kLanes;
   const uint32_t slots = build_units(P, B, L_);
-  L_.kd.assign(slots + K, Real(0)), L_.kmu.assign(slots + K, Real(0)), L_.kb.assign(slots + K, Real(0));
+  L_.kd.assign(slots + K, Real(0)), L_.kmu.assign(slots + K, Real(0));
   L_.thr.assign(slots + K, std::numeric_limits<Real>::infinity());
   const auto fill = [&](uint32_t k, uint32_t p) {
     if (B.broken[k]) return;
-    L_.kd[p] = static_cast<Real>(kd_[k]), L_.kmu[p] = static_cast<Real>(kmu_[k]), L_.kb[p] = static_cast<Real>(kb_[k]);
+    L_.kd[p] = static_cast<Real>(kd_[k]), L_.kmu[p] = static_cast<Real>(kmu_[k]);
     L_.thr[p] = static_cast<Real>(thr_[k]);
   };
   for (const bondk::Unit& U : L_.units)
@@ -390,14 +401,16 @@ void StateBased<Real>::prepare() const {
   centre_ = 0;
   for (uint32_t i = 1; i < n; ++i)
     if (std::hypot(P.x[i] - mx, P.y[i] - my) < std::hypot(P.x[centre_] - mx, P.y[centre_] - my)) centre_ = i;
-  for (auto* v : {&L_.ux, &L_.uy, &L_.X, &L_.Z}) v->assign(n + K, Real(0));
+  for (auto* v : {&L_.ux, &L_.uy, &L_.im, &L_.X, &L_.Z}) v->assign(n + K, Real(0));
+  for (uint32_t i = 0; i < n; ++i) L_.im[i] = static_cast<Real>(inv_m_[i]);
   statek::Rows<Real>& R = L_.R;
   R = {};
   R.off = B.offset.data();
   R.units = L_.units.data();
   R.dj = L_.dj.data(), R.xx = L_.xx.data(), R.xy = L_.xy.data(), R.len = L_.len.data(), R.len2 = L_.len2.data();
-  R.kd = L_.kd.data(), R.kmu = L_.kmu.data(), R.kb = L_.kb.data(), R.thr = L_.thr.data();
-  R.ux = L_.ux.data(), R.uy = L_.uy.data(), R.X = L_.X.data(), R.Z = L_.Z.data();
+  R.c8 = L_.c8.data();
+  R.kd = L_.kd.data(), R.kmu = L_.kmu.data(), R.thr = L_.thr.data();
+  R.ux = L_.ux.data(), R.uy = L_.uy.data(), R.im = L_.im.data(), R.X = L_.X.data(), R.Z = L_.Z.data();
   R.inv_m = inv_m_.data(), R.kp = kp_.data(), R.N = N_.data(), R.theta = theta_.data(), R.inv_rho = inv_rho_.data();
   R.kmu_len = kmu_len_.data();
   R.broken = B_->broken.data();

@@ -2,9 +2,11 @@
 // equations are there). The layout is the bond-based model's (bond_kernels.hpp): rows refer to
 // row templates of per-bond geometry (dj, xi in Real, |xi|, |xi|^2), rows with one template are cut
 // into groups of up to kLanes consecutive rows (lane l = row row0 + l, neighbours contiguous) or
-// go as single rows (lane = bond mod kLanes, neighbours gathered). Per bond, in unit order, four
-// streams: kd = w |xi| beta V_j, kmu = mu_b kd, kb = 8 mu_b w beta V_j (1/m_i + 1/m_j) and the
-// break threshold thr = rc2 - |xi|^2; padding lanes are inert (all zero, thr = +inf).
+// go as single rows (bond by bond, neighbours gathered). The template also holds c8 = 8 / |xi|
+// (in Real, from its |xi|). Per bond, in unit order, three streams: kd = w |xi| beta V_j and
+// kmu = mu_b kd (both 0 once broken) and the break threshold thr = rc2 - |xi|^2. The pairwise
+// constant follows per bond as kb = kmu c8 (1/m_i + 1/m_j) = 8 mu_b w beta V_j (1/m_i + 1/m_j).
+// Padding lanes are inert (kd = kmu = 0, thr = +inf).
 //
 // Two passes per evaluation:
 //   dilatation (optionally with the break test): per row S_i = sum kd e, R_i = sum kmu e over
@@ -12,7 +14,8 @@
 //     = eta . (e + xi). A bond with d > thr breaks first (it and its twin, which sees the same d,
 //     in the same pass) and counts nothing. Then, per row, in double: N_i recounted where the row
 //     lost a bond, theta_i = 2 S_i / m_i and the row's two force factors X_i, Z_i.
-//   force: per bond f = (kb d + (kd (X_i + X_j) + kmu (Z_i + Z_j)) (|y| + |xi|)) / (|y|^2 + |xi| |y|),
+//   force: per bond f = (kb d + (kd (X_i + X_j) + kmu (Z_i + Z_j)) (|y| + |xi|)) / (|y|^2 + |xi| |y|)
+//     with kb = kmu c8 (1/m_i + 1/m_j),
 //     force f y; a_i = sum / rho_i.
 // Arithmetic in Real (float: mixed precision; double: the reference), every sum in double, in a
 // fixed order per row (a group's row in bond order; a single row per lane, then the fixed tree
@@ -41,11 +44,11 @@ struct Rows {
   const Unit* units = nullptr;
   // Template pool (padded to multiples of kLanes):
   const int32_t* dj = nullptr;
-  const Real *xx = nullptr, *xy = nullptr, *len = nullptr, *len2 = nullptr;
-  // Per bond, unit order (zeroed, thr = +inf, when the bond breaks):
-  Real *kd = nullptr, *kmu = nullptr, *kb = nullptr, *thr = nullptr;
-  // Per point (kLanes of zero slack): u - u_c; the force factors (written by the dilatation pass).
-  const Real *ux = nullptr, *uy = nullptr;
+  const Real *xx = nullptr, *xy = nullptr, *len = nullptr, *len2 = nullptr, *c8 = nullptr;
+  // Per bond, unit order (kd = kmu = 0, thr = +inf, once the bond is broken):
+  Real *kd = nullptr, *kmu = nullptr, *thr = nullptr;
+  // Per point (kLanes of zero slack): u - u_c, 1/m; the force factors (written by the dilatation pass).
+  const Real *ux = nullptr, *uy = nullptr, *im = nullptr;
   Real *X = nullptr, *Z = nullptr;
   // Per point, double: 1/m (0 for an empty family), the 2D bulk modulus k', N = sum_intact kmu |xi|,
   // theta (written), 1/rho.
