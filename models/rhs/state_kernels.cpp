@@ -30,6 +30,8 @@ typedef float vf16 __attribute__((vector_size(64)));
 typedef double vd16 __attribute__((vector_size(128)));
 typedef int32_t vi16 __attribute__((vector_size(64)));
 typedef int64_t vl16 __attribute__((vector_size(128)));
+typedef float vf8 __attribute__((vector_size(32)));
+typedef double vd8 __attribute__((vector_size(64)));
 template <class Real>
 struct VT;
 template <>
@@ -47,13 +49,6 @@ struct VT<double> {
 // clamped as in the bond-based loops (bond_kernels.cpp, kDenomFloor), an exact no-op otherwise.
 template <class Real>
 inline constexpr Real kDenomFloor = Real(0x1p-40);
-
-// |y|^2 = |xi|^2 + d, clamped at 0 (float round-off when points meet).
-template <class Real>
-PDLAB_SK_INLINE Real len2_plus(Real len2, Real d) {
-  const Real r2 = len2 + d;
-  return r2 < Real(0) ? Real(0) : r2;
-}
 
 template <class M>
 PDLAB_SK_INLINE bool any_lane(M m) {
@@ -105,6 +100,12 @@ PDLAB_SK_INLINE vd16 vsqrt(vd16 v) {
   std::memcpy(&v, h, sizeof v);
   return v;
 }
+// lanes 0-7 and 8-15 of v in double
+PDLAB_SK_INLINE void widen(vf16 v, vd8& lo, vd8& hi) {
+  const __m512 x = reinterpret_cast<__m512>(v);
+  lo = reinterpret_cast<vd8>(_mm512_cvtps_pd(_mm512_castps512_ps256(x)));
+  hi = reinterpret_cast<vd8>(_mm512_cvtps_pd(_mm256_castpd_ps(_mm512_extractf64x4_pd(_mm512_castps_pd(x), 1))));
+}
 #include "state_kernels.inc"
 }  // namespace
 }  // namespace avx512
@@ -128,6 +129,12 @@ PDLAB_SK_INLINE vd16 vsqrt(vd16 v) {
   std::memcpy(&v, h, sizeof v);
   return v;
 }
+PDLAB_SK_INLINE void widen(vf16 v, vd8& lo, vd8& hi) {
+  vf8 h[2];
+  std::memcpy(h, &v, sizeof v);
+  lo = __builtin_convertvector(h[0], vd8);
+  hi = __builtin_convertvector(h[1], vd8);
+}
 #include "state_kernels.inc"
 }  // namespace
 }  // namespace avx2
@@ -148,6 +155,12 @@ PDLAB_SK_INLINE vd16 vsqrt(vd16 v) {
   for (auto& x : h) x = _mm_sqrt_pd(x);
   std::memcpy(&v, h, sizeof v);
   return v;
+}
+PDLAB_SK_INLINE void widen(vf16 v, vd8& lo, vd8& hi) {
+  vf8 h[2];
+  std::memcpy(h, &v, sizeof v);
+  lo = __builtin_convertvector(h[0], vd8);
+  hi = __builtin_convertvector(h[1], vd8);
 }
 #include "state_kernels.inc"
 }  // namespace

@@ -9,8 +9,24 @@ PDLAB_SK_INLINE V vload(const void* p) {
   std::memcpy(&v, p, sizeof v);
   return v;
 }
-PDLAB_SK_INLINE vd16 to_double(vf16 v) { return __builtin_convertvector(v, vd16); }
-PDLAB_SK_INLINE vd16 to_double(vd16 v) { return v; }
+// Sums in double, kept as two halves of kLanes / 2 lanes (one AVX-512 register each: a vector of
+// all 16 doubles would live in memory): acc.lo += lanes 0-7 of v, acc.hi += lanes 8-15.
+struct Acc {
+  vd8 lo = {}, hi = {};
+  double operator[](uint32_t l) const { return l < 8 ? lo[l] : hi[l - 8]; }
+};
+PDLAB_SK_INLINE void accumulate(Acc& a, vf16 v) {
+  vd8 lo, hi;
+  widen(v, lo, hi);
+  a.lo += lo;
+  a.hi += hi;
+}
+PDLAB_SK_INLINE void accumulate(Acc& a, vd16 v) {
+  vd8 h[2];
+  std::memcpy(h, &v, sizeof v);
+  a.lo += h[0];
+  a.hi += h[1];
+}
 template <class V>
 PDLAB_SK_INLINE V vmax(V a, V b) {
   return a < b ? b : a;
@@ -26,7 +42,7 @@ PDLAB_SK_INLINE void dil_group(const Rows<Real>& R, const Unit& U, Tally& t) {
   using V = typename VT<Real>::V;
   using M = typename VT<Real>::M;
   const uint32_t i0 = U.row0;
-  vd16 S = {}, Rs = {};
+  Acc S, Rs;
   M lost = {};
   const V uxi = vload<V>(R.ux + i0), uyi = vload<V>(R.uy + i0), zero = {};
   for (uint32_t b = 0; b < U.nb; ++b) {
@@ -47,36 +63,59 @@ PDLAB_SK_INLINE void dil_group(const Rows<Real>& R, const Unit& U, Tally& t) {
       }
     }
     const V e = d / (vsqrt(vmax(len2 + d, zero)) + len);
-    S += to_double(kd * e);
-    Rs += to_double(km * e);
+    accumulate(S, kd * e);
+    accumulate(Rs, km * e);
   }
   for (uint32_t l = 0; l < U.nrows; ++l) finish_row(R, i0 + l, S[l], Rs[l], lost[l] != 0);
 }
 
-// A single row: bond by bond, in bond order.
+// The fixed reduction of a single row's 16 lane sums: the halves, then s[l] += s[l + h] for
+// h = 4, 2, 1.
+PDLAB_SK_INLINE double reduce(const Acc& a) {
+  vd8 t = a.lo + a.hi;
+  for (uint32_t h = 4; h >= 1; h /= 2)
+    for (uint32_t l = 0; l < h; ++l) t[l] = t[l] + t[l + h];
+  return t[0];
+}
+// Per-point values of a single row's 16 neighbours (lane l: bond b0 + l; padding lanes: the row itself).
+template <class V, class Real>
+PDLAB_SK_INLINE V gather(const Real* a, uint32_t i, const int32_t* dj) {
+  V v;
+  for (uint32_t l = 0; l < kLanes; ++l) v[l] = a[static_cast<long>(i) + dj[l]];
+  return v;
+}
+
+// A single row: lane l holds bonds l, l + 16, ... (the template is padded to a multiple of 16).
 template <class Real, bool Break>
 PDLAB_SK_INLINE void dil_single(const Rows<Real>& R, const Unit& U, Tally& t) {
+  using V = typename VT<Real>::V;
+  using M = typename VT<Real>::M;
   const uint32_t i = U.row0, k0 = R.off[i];
-  double S = 0, Rs = 0;
+  Acc S, Rs;
   bool lost = false;
-  const Real uix = R.ux[i], uiy = R.uy[i];
-  for (uint32_t b = 0; b < U.nb; ++b) {
-    const uint32_t p = U.tpl + b, pk = U.pbase + b;
-    const long j = static_cast<long>(i) + R.dj[p];
-    const Real etx = R.ux[j] - uix, ety = R.uy[j] - uiy;
-    const Real ex = R.xx[p] + etx, ey = R.xy[p] + ety;
-    const Real d = etx * (ex + R.xx[p]) + ety * (ey + R.xy[p]);
-    if (Break && d > R.thr[pk]) [[unlikely]] {
-      record_break(R, i, k0 + b, pk, t);
-      lost = true;
+  const V zero = {}, uix = zero + R.ux[i], uiy = zero + R.uy[i];
+  for (uint32_t b0 = 0; b0 < U.nb; b0 += kLanes) {
+    const uint32_t p = U.tpl + b0, pk = U.pbase + b0;
+    const int32_t* dj = R.dj + p;
+    const V etx = gather<V>(R.ux, i, dj) - uix, ety = gather<V>(R.uy, i, dj) - uiy;
+    const V xx = vload<V>(R.xx + p), xy = vload<V>(R.xy + p), len = vload<V>(R.len + p), len2 = vload<V>(R.len2 + p);
+    const V ex = xx + etx, ey = xy + ety;
+    const V d = etx * (ex + xx) + ety * (ey + xy);
+    V kd = vload<V>(R.kd + pk), km = vload<V>(R.kmu + pk);
+    if (Break) {
+      const M bb = d > vload<V>(R.thr + pk);
+      if (any_lane(bb)) [[unlikely]] {
+        for (uint32_t l = 0; l < kLanes && b0 + l < U.nb; ++l)
+          if (bb[l]) record_break(R, i, k0 + b0 + l, pk + l, t);
+        kd = clear_lanes(kd, bb), km = clear_lanes(km, bb);
+        lost = true;
+      }
     }
-    const Real kd = R.kd[pk], km = R.kmu[pk];
-    const Real r2 = len2_plus(R.len2[p], d);
-    const Real e = d / (std::sqrt(r2) + R.len[p]);
-    S += static_cast<double>(kd * e);
-    Rs += static_cast<double>(km * e);
+    const V e = d / (vsqrt(vmax(len2 + d, zero)) + len);
+    accumulate(S, kd * e);
+    accumulate(Rs, km * e);
   }
-  finish_row(R, i, S, Rs, lost);
+  finish_row(R, i, reduce(S), reduce(Rs), lost);
 }
 
 template <class Real, bool Break>
@@ -93,7 +132,7 @@ template <class Real>
 PDLAB_SK_INLINE void force_group(const Rows<Real>& R, const Unit& U) {
   using V = typename VT<Real>::V;
   const uint32_t i0 = U.row0;
-  vd16 sx = {}, sy = {};
+  Acc sx, sy;
   const V uxi = vload<V>(R.ux + i0), uyi = vload<V>(R.uy + i0), Xi = vload<V>(R.X + i0), Zi = vload<V>(R.Z + i0);
   const V imi = vload<V>(R.im + i0), zero = {};
   for (uint32_t b = 0; b < U.nb; ++b) {
@@ -109,8 +148,8 @@ PDLAB_SK_INLINE void force_group(const Rows<Real>& R, const Unit& U) {
     const V kd = vload<V>(R.kd + pk), km = vload<V>(R.kmu + pk);
     const V kb = km * R.c8[p] * (imi + vload<V>(R.im + j0));
     const V f = (kb * d + (kd * Xs + km * Zs) * (r + len)) / den;
-    sx += to_double(f * ex);
-    sy += to_double(f * ey);
+    accumulate(sx, f * ex);
+    accumulate(sy, f * ey);
   }
   for (uint32_t l = 0; l < U.nrows; ++l) {
     const uint32_t i = i0 + l;
@@ -121,27 +160,29 @@ PDLAB_SK_INLINE void force_group(const Rows<Real>& R, const Unit& U) {
 
 template <class Real>
 PDLAB_SK_INLINE void force_single(const Rows<Real>& R, const Unit& U) {
+  using V = typename VT<Real>::V;
   const uint32_t i = U.row0;
-  double sx = 0, sy = 0;
-  const Real uix = R.ux[i], uiy = R.uy[i], Xi = R.X[i], Zi = R.Z[i], imi = R.im[i];
-  for (uint32_t b = 0; b < U.nb; ++b) {
-    const uint32_t p = U.tpl + b, pk = U.pbase + b;
-    const long j = static_cast<long>(i) + R.dj[p];
-    const Real etx = R.ux[j] - uix, ety = R.uy[j] - uiy;
-    const Real ex = R.xx[p] + etx, ey = R.xy[p] + ety;
-    const Real d = etx * (ex + R.xx[p]) + ety * (ey + R.xy[p]);
-    const Real len = R.len[p], len2 = R.len2[p];
-    const Real r2 = len2_plus(len2, d), r = std::sqrt(r2);
-    const Real lr = len * r + r2, floor = len2 * kDenomFloor<Real>;
-    const Real den = lr < floor ? floor : lr;
-    const Real kd = R.kd[pk], km = R.kmu[pk];
-    const Real kb = km * R.c8[p] * (imi + R.im[j]);
-    const Real f = (kb * d + (kd * (Xi + R.X[j]) + km * (Zi + R.Z[j])) * (r + len)) / den;
-    sx += static_cast<double>(f * ex);
-    sy += static_cast<double>(f * ey);
+  Acc sx, sy;
+  const V zero = {}, uix = zero + R.ux[i], uiy = zero + R.uy[i], Xi = zero + R.X[i], Zi = zero + R.Z[i];
+  const V imi = zero + R.im[i];
+  for (uint32_t b0 = 0; b0 < U.nb; b0 += kLanes) {
+    const uint32_t p = U.tpl + b0, pk = U.pbase + b0;
+    const int32_t* dj = R.dj + p;
+    const V etx = gather<V>(R.ux, i, dj) - uix, ety = gather<V>(R.uy, i, dj) - uiy;
+    const V xx = vload<V>(R.xx + p), xy = vload<V>(R.xy + p), len = vload<V>(R.len + p), len2 = vload<V>(R.len2 + p);
+    const V ex = xx + etx, ey = xy + ety;
+    const V d = etx * (ex + xx) + ety * (ey + xy);
+    const V Xs = Xi + gather<V>(R.X, i, dj), Zs = Zi + gather<V>(R.Z, i, dj);
+    const V r2 = vmax(len2 + d, zero), r = vsqrt(r2);
+    const V den = vmax(len * r + r2, len2 * kDenomFloor<Real>);
+    const V kd = vload<V>(R.kd + pk), km = vload<V>(R.kmu + pk);
+    const V kb = km * vload<V>(R.c8 + p) * (imi + gather<V>(R.im, i, dj));
+    const V f = (kb * d + (kd * Xs + km * Zs) * (r + len)) / den;
+    accumulate(sx, f * ex);
+    accumulate(sy, f * ey);
   }
-  R.a[2 * i] = sx * R.inv_rho[i];
-  R.a[2 * i + 1] = sy * R.inv_rho[i];
+  R.a[2 * i] = reduce(sx) * R.inv_rho[i];
+  R.a[2 * i + 1] = reduce(sy) * R.inv_rho[i];
 }
 
 template <class Real>
