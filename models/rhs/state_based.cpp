@@ -387,7 +387,7 @@ void StateBased<Real>::prepare() const {
   L_.thr.assign(slots + K, std::numeric_limits<Real>::infinity());
   const auto fill = [&](uint32_t k, uint32_t p) {
     if (B.broken[k]) return;
-    L_.kd[p] = static_cast<Real>(kd_[k]), L_.kmu[p] = static_cast<Real>(kmu_[k]);
+    L_.kd[p] = static_cast<Real>(kd_[k] * statek::kKdScale), L_.kmu[p] = static_cast<Real>(kmu_[k]);
     L_.thr[p] = static_cast<Real>(thr_[k]);
   };
   for (const bondk::Unit& U : L_.units)

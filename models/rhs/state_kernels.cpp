@@ -50,8 +50,10 @@ struct VT<double> {
 template <class Real>
 inline constexpr Real kDenomFloor = Real(0x1p-40);
 
+// Whether any lane of a mask is set (the generic form; the AVX-512 and AVX2 blocks test vi16 masks
+// with their own instructions).
 template <class M>
-PDLAB_SK_INLINE bool any_lane(M m) {
+PDLAB_SK_INLINE bool any_lane_generic(M m) {
   uint64_t w[sizeof(M) / 8];
   std::memcpy(w, &m, sizeof m);
   uint64_t o = 0;
@@ -79,10 +81,10 @@ PDLAB_SK_INLINE void finish_row(const Rows<Real>& R, uint32_t i, double S, doubl
     R.N[i] = n;
   }
   const double im = R.inv_m[i];
-  const double th = 2.0 * S * im;
+  const double th = 2.0 * (S / kKdScale) * im;
   const double D = Rs - 0.5 * th * R.N[i];
   R.theta[i] = th;
-  R.X[i] = static_cast<Real>(2.0 * im * (R.kp[i] * th - 4.0 * im * D));
+  R.X[i] = static_cast<Real>(2.0 * im * (R.kp[i] * th - 4.0 * im * D) / kKdScale);
   R.Z[i] = static_cast<Real>(-4.0 * th * im);
 }
 
@@ -100,6 +102,11 @@ PDLAB_SK_INLINE vd16 vsqrt(vd16 v) {
   std::memcpy(&v, h, sizeof v);
   return v;
 }
+PDLAB_SK_INLINE bool any_lane(vi16 m) {
+  const __m512i x = reinterpret_cast<__m512i>(m);
+  return _mm512_test_epi32_mask(x, x) != 0;
+}
+PDLAB_SK_INLINE bool any_lane(vl16 m) { return any_lane_generic(m); }
 // lanes 0-7 and 8-15 of v in double
 PDLAB_SK_INLINE void widen(vf16 v, vd8& lo, vd8& hi) {
   const __m512 x = reinterpret_cast<__m512>(v);
@@ -135,6 +142,13 @@ PDLAB_SK_INLINE void widen(vf16 v, vd8& lo, vd8& hi) {
   lo = __builtin_convertvector(h[0], vd8);
   hi = __builtin_convertvector(h[1], vd8);
 }
+PDLAB_SK_INLINE bool any_lane(vi16 m) {
+  __m256i h[2];
+  std::memcpy(h, &m, sizeof m);
+  const __m256i o = _mm256_or_si256(h[0], h[1]);
+  return !_mm256_testz_si256(o, o);
+}
+PDLAB_SK_INLINE bool any_lane(vl16 m) { return any_lane_generic(m); }
 #include "state_kernels.inc"
 }  // namespace
 }  // namespace avx2
@@ -161,6 +175,10 @@ PDLAB_SK_INLINE void widen(vf16 v, vd8& lo, vd8& hi) {
   std::memcpy(h, &v, sizeof v);
   lo = __builtin_convertvector(h[0], vd8);
   hi = __builtin_convertvector(h[1], vd8);
+}
+template <class M>
+PDLAB_SK_INLINE bool any_lane(M m) {
+  return any_lane_generic(m);
 }
 #include "state_kernels.inc"
 }  // namespace

@@ -8,6 +8,12 @@
 // constant follows per bond as kb = kmu c8 (1/m_i + 1/m_j) = 8 mu_b w beta V_j (1/m_i + 1/m_j).
 // Padding lanes are inert (kd = kmu = 0, thr = +inf).
 //
+// Scale. kd is ~1e-10 m^4 on the paper's plate, so kd e would fall below float's normal range
+// (1.2e-38) wherever e < 1e-28 m, which the nonlocal precursor ahead of a wave front reaches, and
+// subnormal arithmetic is some hundred times slower. The loops therefore hold kd x 2^64 and
+// X x 2^-64 (their products, kd X, are the same), and S is scaled back in double: exact, since
+// powers of two change no rounding of a normal number.
+//
 // Two passes per evaluation:
 //   dilatation (optionally with the break test): per row S_i = sum kd e, R_i = sum kmu e over
 //     the intact bonds, e = d / (|y| + |xi|) the extension without cancellation, d = |y|^2 - |xi|^2
@@ -37,6 +43,8 @@ using bondk::avec;
 using bondk::Isa;
 using bondk::kLanes;
 using bondk::Unit;
+
+inline constexpr double kKdScale = 0x1p64;  // kd's scale in the loops (above)
 
 template <class Real>
 struct Rows {
