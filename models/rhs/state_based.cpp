@@ -1,7 +1,7 @@
 // Ordinary state-based PD: the linear peridynamic solid (LPS; Silling, Epton, Weckner, Xu &
 // Askari 2007) in 2D, plane stress or plane strain, in the form of Le, Silling & Bobaru (2014,
-// "A two-dimensional ordinary, state-based peridynamic model for linearly elastic solids", J.
-// Mech. Phys. Solids): an in-plane dilatation, a 2D bulk modulus k' and the 2D deviatoric modulus
+// "A two-dimensional ordinary, state-based peridynamic model for linearly elastic solids", Int. J.
+// Numer. Meth. Engng 98, 547-561): an in-plane dilatation, a 2D bulk modulus k' and the 2D deviatoric modulus
 // alpha = 8 mu / m. Per point i, with w_ij the influence function, beta V_j the partial volume
 // (BondFamily::wv) and e_ij = |y_ij| - |xi_ij| the extension of bond i -> j:
 //   m_i     = sum_j w |xi|^2 beta V_j                    weighted volume (every bond of the family)
@@ -34,7 +34,7 @@
 //  - Fracture by critical stretch with s0 calibrated from G0 for this model: the energy to break
 //    every bond across a line (crossing bonds at stretch s0, the others at rest; the derivation
 //    of Silling & Askari 2005 for the bond-based model, done for the LPS energy above as Madenci &
-//    Oterkus 2014, sec. 6, do for theirs) is
+//    Oterkus 2014 do for their ordinary state-based model) is
 //      G0 = s0^2 delta (4 mu A1 + (2 k' - 4 mu) A2),  A1 = 2 int_0^1 r(z) dz, A2 = 2 int_0^1 r(z)^2 dz,
 //    r(z) the share of m carried by bonds crossing a line at distance z delta (kernel_moments_lps).
 //    At nu = 1/3 plane stress it is the bond-based s0 (A1 = 3 / (2 pi) for the constant kernel).
@@ -224,9 +224,10 @@ public:
   // Long-wave in-plane P-wave speed: sqrt(M / rho) with the P-wave modulus M = k' + mu, i.e.
   // E / (1 - nu^2) in plane stress and E (1 - nu) / ((1 + nu)(1 - 2 nu)) in plane strain.
   double wave_speed(double E, double rho) const override { return std::sqrt((bulk2d(E) + shear(E)) / rho); }
-  // Rates per thread measured on rousseau_single (pdlab bench, 2-core x86-64 with AVX-512,
-  // docs/performance.md), rounded down so that estimates err long.
-  double bond_updates_per_second() const override { return std::is_same_v<Real, float> ? 3e8 : 1e8; }
+  // Rates per thread measured on rousseau_single (pdlab bench, BM_sb_fused on one thread of a
+  // 2-core x86-64 with AVX-512, docs/performance.md: mixed 8.3e8/s, double 8.3e7/s), rounded
+  // down for the energy samples and the framework's share, so that estimates err long.
+  double bond_updates_per_second() const override { return std::is_same_v<Real, float> ? 6e8 : 7e7; }
 
   const std::vector<double>* bond_array(const std::string& name) const override {
     if (name == "influence_volume") return &om_;       // w beta V_j [m^3]
