@@ -12,6 +12,8 @@
 //      step holds and the run blows up just past the linear limit
 //   7. speed changes no answer: 1 and 2 threads, every instruction set, bit for bit
 //   8. bad nu or plane: exit 2, one line naming file and key, nothing written
+//   9. the contract: ARKODE's stages each get their dilatation (order 4 of a fourth-order
+//      table), and a set-up from restored broken flags rebuilds the same model bit for bit
 // Plates are small so that the file runs in seconds.
 #include <doctest/doctest.h>
 
@@ -421,8 +423,9 @@ TEST_CASE("state-based breaking: a uniform expansion just below s0 breaks nothin
 TEST_CASE("state-based velocity Verlet: KE + SE within 1e-4 over 10000 steps at half the stable step") {
   // The bond-based suite's case (test_verification.cpp, the filtered first axial mode of a
   // 200 x 20 mm bar) with the state-based model at nu = 0.25 plane stress, where the dilatation
-  // terms act; in double, so that the check is the integrator's and the model's energy
-  // consistency (the force is the exact derivative of the energy), not float round-off.
+  // terms act, in the default mixed precision (the loops a run uses; the double loops take four
+  // times as long): the check is the integrator's and the model's energy consistency (the force
+  // is the exact derivative of the energy), with float round-off in the force on top.
   SingleThread one;
   Plate p;
   p.length = 0.200;
@@ -430,7 +433,6 @@ TEST_CASE("state-based velocity Verlet: KE + SE within 1e-4 over 10000 steps at 
   p.m = 3;
   p.nu = 0.25;
   p.fracture = false;
-  p.precision = "double";
   System sys(p.config());
   const Points& P = sys.points;
   const double L = P.nx * P.dx;
@@ -639,4 +641,97 @@ TEST_CASE("state-based bad input: nu out of range for the plane, or an unknown p
     CHECK(test::contains(text, b.key));
     CHECK_FALSE(std::filesystem::exists(out));
   }
+}
+
+// =====================================================================================
+// 9. The contract: ARKODE's stages and a set-up after a restore
+// =====================================================================================
+
+namespace {
+// The ARKODE suite's smooth wave (tests/test_arkode.cpp): a radial pulse on a 24 x 24 mm plate,
+// no fracture, state-based in double at nu = 0.25; displacements at T after `steps` fixed steps.
+std::vector<double> sb_wave_run(const std::string& method, double T, long steps) {
+  Plate p;
+  p.length = p.width = 0.024;
+  p.m = 3;
+  p.nu = 0.25;
+  p.precision = "double";
+  p.fracture = false;
+  p.E = 70e9, p.rho = 2700;
+  std::string toml = p.toml();
+  toml.replace(toml.find("[time]"), std::string::npos,
+               "[time]\nend = 5.0e-6\ndt = 0.05e-6\nintegrator = \"arkode\"\n[time.arkode]\nmethod = \"" + method + "\"\n");
+  ExperimentConfig cfg = load_experiment_text(toml, "state_based.toml");
+  System S(cfg);
+  const double xc = 0.011, yc = 0.013, w = 3.0e-3, A = 1.0e-6;
+  for (size_t i = 0; i < S.n(); ++i) {
+    const double dx = S.points.x[i] - xc, dy = S.points.y[i] - yc;
+    const double g = A * std::exp(-(dx * dx + dy * dy) / (2 * w * w)) / w;
+    S.u()[2 * i] = g * dx;
+    S.u()[2 * i + 1] = g * dy;
+  }
+  const auto* info = Registry<Integrator>::instance().find("arkode");
+  REQUIRE(info != nullptr);
+  auto integ = info->make(cfg.time.params);
+  integ->init(S, 0.0, T / static_cast<double>(steps));
+  integ->advance_to(T);
+  return std::vector<double>(S.u(), S.u() + 2 * S.n());
+}
+double l2_diff(const std::vector<double>& a, const std::vector<double>& b) {
+  double s = 0;
+  for (size_t k = 0; k < a.size(); ++k) s += (a[k] - b[k]) * (a[k] - b[k]);
+  return std::sqrt(s);
+}
+}  // namespace
+
+TEST_CASE("state-based ARKODE: a fourth-order table converges at order 4, so every stage has its own dilatation") {
+  // The System calls precompute(u) before every stage's acceleration (plugins.hpp); a stage that
+  // used the dilatation of the step's start would make the method first order. Reference: the
+  // 13-stage eighth-order table at 160 steps (test_arkode.cpp's design).
+  register_builtin_plugins();
+  const double T = 2.0e-6;
+  const auto ref = sb_wave_run("ARKODE_FEHLBERG_13_7_8", T, 160);
+  const double e1 = l2_diff(sb_wave_run("ARKODE_ZONNEVELD_5_3_4", T, 20), ref);
+  const double e2 = l2_diff(sb_wave_run("ARKODE_ZONNEVELD_5_3_4", T, 40), ref);
+  const double order = std::log2(e1 / e2);
+  MESSAGE(fmt::format("state-based, ARKODE_ZONNEVELD_5_3_4: errors {:.3e} (20 steps), {:.3e} (40 steps), order {:.2f}", e1,
+                      e2, order));
+  CHECK(std::abs(order - 4.0) < 0.3);
+}
+
+TEST_CASE("state-based restore: a fresh set-up from the broken flags gives the same forces bit for bit") {
+  // A checkpoint's restore writes `broken` into a freshly built System and calls bonds_changed():
+  // the model must rebuild exactly what the running one holds (its weighted volume counts every
+  // bond of the family, its N the intact ones), or a resumed run would differ.
+  Plate p;
+  p.length = 0.030;
+  p.width = 0.020;
+  p.dx = 0.5e-3;
+  p.m = 3;
+  p.nu = 0.3;
+  p.gradient = "linear";
+  p.bond = "composite_weighted";
+  p.G0 = 5;
+  p.extra = "[[crack]]\nfrom = [0.015, 0.0]\nto = [0.015, 0.005]\n"
+            "[[load]]\nkind = \"traction\"\nedge = \"top\"\nspan = [0.012, 0.018]\ntraction = [0.0, -200.0e6]\n";
+  const ExperimentConfig cfg = p.config();
+  System run(cfg);
+  auto vv = make_verlet();
+  const double h = 0.5 * run.stable_dt();
+  vv->init(run, 0.0, h);
+  vv->advance_to(300 * h);
+  REQUIRE(run.broken_directed > 0);
+  System fresh(cfg);
+  fresh.state = run.state;
+  fresh.bonds.broken = run.bonds.broken;
+  fresh.bonds_changed();
+  std::vector<double> a1(2 * run.n()), a2(2 * run.n());
+  run.acceleration(300 * h, run.u(), a1.data());
+  fresh.acceleration(300 * h, fresh.u(), a2.data());
+  MESSAGE(fmt::format("{} directed bonds broken before the restore", run.broken_directed));
+  CHECK(a1 == a2);
+  std::vector<double> W1, W2;
+  run.strain_energy_density(W1);
+  fresh.strain_energy_density(W2);
+  CHECK(W1 == W2);
 }
