@@ -53,7 +53,7 @@ inline constexpr Real kDenomFloor = Real(0x1p-40);
 // Whether any lane of a mask is set (the generic form; the AVX-512 and AVX2 blocks test vi16 masks
 // with their own instructions).
 template <class M>
-PDLAB_SK_INLINE bool any_lane_generic(M m) {
+PDLAB_SK_INLINE bool any_lane_generic(const M& m) {
   uint64_t w[sizeof(M) / 8];
   std::memcpy(w, &m, sizeof m);
   uint64_t o = 0;
@@ -90,8 +90,12 @@ PDLAB_SK_INLINE void finish_row(const Rows<Real>& R, uint32_t i, double S, doubl
 
 }  // namespace
 
+#if defined(__clang__)
+#pragma clang attribute push(__attribute__((target("avx2,fma,avx512f"))), apply_to = function)
+#else
 #pragma GCC push_options
 #pragma GCC target("avx2,fma,avx512f")
+#endif
 namespace avx512 {
 namespace {
 PDLAB_SK_INLINE vf16 vsqrt(vf16 v) { return reinterpret_cast<vf16>(_mm512_sqrt_ps(reinterpret_cast<__m512>(v))); }
@@ -116,10 +120,18 @@ PDLAB_SK_INLINE void widen(vf16 v, vd8& lo, vd8& hi) {
 #include "state_kernels.inc"
 }  // namespace
 }  // namespace avx512
+#if defined(__clang__)
+#pragma clang attribute pop
+#else
 #pragma GCC pop_options
+#endif
 
+#if defined(__clang__)
+#pragma clang attribute push(__attribute__((target("avx2,fma"))), apply_to = function)
+#else
 #pragma GCC push_options
 #pragma GCC target("avx2,fma")
+#endif
 namespace avx2 {
 namespace {
 PDLAB_SK_INLINE vf16 vsqrt(vf16 v) {
@@ -152,7 +164,11 @@ PDLAB_SK_INLINE bool any_lane(vl16 m) { return any_lane_generic(m); }
 #include "state_kernels.inc"
 }  // namespace
 }  // namespace avx2
+#if defined(__clang__)
+#pragma clang attribute pop
+#else
 #pragma GCC pop_options
+#endif
 
 namespace sse2 {
 namespace {
