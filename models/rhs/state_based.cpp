@@ -36,7 +36,7 @@
 //    of Silling & Askari 2005 for the bond-based model, done for the LPS energy above as Madenci &
 //    Oterkus 2014 do for their ordinary state-based model) is
 //      G0 = s0^2 delta (4 mu A1 + (2 k' - 4 mu) A2),  A1 = 2 int_0^1 r(z) dz, A2 = 2 int_0^1 r(z)^2 dz,
-//    r(z) the share of m carried by bonds crossing a line at distance z delta (kernel_moments_lps).
+//    r(z) the share of m carried by bonds crossing a line at distance z delta (lps_moments below).
 //    At nu = 1/3 plane stress it is the bond-based s0 (A1 = 3 / (2 pi) for the constant kernel).
 //
 // Loops: state_kernels.hpp (two passes, mixed precision on row templates, vectorised, bitwise
@@ -233,7 +233,7 @@ public:
     if (name == "influence_volume") return &om_;       // w beta V_j [m^3]
     if (name == "shear_modulus") return &mu_;          // mu_ij [Pa]
     if (name == "critical_stretch") return &s0_;       // s0 [1]
-    if (name == "force_constant") return &kb_;         // 8 mu w beta V_j (1/m_i + 1/m_j) [N/m^4... per unit e]
+    if (name == "force_constant") return &kb_;         // 8 mu w beta V_j (1/m_i + 1/m_j) [N/m^4]
     if (name == "dilatation_constant") return &kd_;    // w |xi| beta V_j [m^4]
     return nullptr;
   }
