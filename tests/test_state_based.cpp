@@ -14,6 +14,7 @@
 //   8. bad nu or plane: exit 2, one line naming file and key, nothing written
 //   9. the contract: ARKODE's stages each get their dilatation (order 4 of a fourth-order
 //      table), and a set-up from restored broken flags rebuilds the same model bit for bit
+//  10. the force is minus the gradient of the energy (graded plate, plane strain, broken bonds)
 // Plates are small so that the file runs in seconds.
 #include <doctest/doctest.h>
 
@@ -734,4 +735,51 @@ TEST_CASE("state-based restore: a fresh set-up from the broken flags gives the s
   run.strain_energy_density(W1);
   fresh.strain_energy_density(W2);
   CHECK(W1 == W2);
+}
+
+TEST_CASE("state-based force is minus the gradient of the energy (graded, plane strain, pre-crack, broken bonds)") {
+  // rho_i V_i a_i = -d(sum_j V_j W_j)/du_i exactly (state_based.cpp: the force is the energy's
+  // derivative, D_i included, which is where a graded family or broken bonds make it non-zero):
+  // central differences of the model's double energy, step 1e-9 m on displacements ~1e-6 m.
+  Plate p;
+  p.length = 0.020;
+  p.width = 0.015;
+  p.m = 3;
+  p.gradient = "linear";
+  p.bond = "composite_weighted";
+  p.plane = "strain";
+  p.nu = 0.3;
+  p.precision = "double";
+  p.extra = "[[crack]]\nfrom = [0.010, 0.0]\nto = [0.010, 0.006]\n";
+  System sys(p.config());
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> U(-1, 1);
+  BondFamily& B = sys.bonds;
+  for (size_t k = 0; k < B.size(); ++k)
+    if (!B.broken[k] && rng() % 9 == 0) B.broken[k] = B.broken[B.twin[k]] = 1;
+  sys.bonds_changed();
+  for (size_t k = 0; k < 2 * sys.n(); ++k) sys.u()[k] = 1e-6 * U(rng);
+  std::vector<double> a(2 * sys.n()), W(sys.n());
+  sys.acceleration(0.0, sys.u(), a.data());
+  const auto energy = [&] {
+    sys.rhs_model->strain_energy_density(sys.u(), W.data());
+    double e = 0;
+    for (size_t i = 0; i < sys.n(); ++i) e += W[i] * sys.points.vol[i];
+    return e;
+  };
+  double worst = 0;
+  for (size_t q : {5ul, 40ul, 77ul, 150ul, 151ul, 200ul, 250ul})
+    for (int c = 0; c < 2; ++c) {
+      const size_t k = 2 * q + c;
+      const double u0 = sys.u()[k], h = 1e-9;
+      sys.u()[k] = u0 + h;
+      const double ep = energy();
+      sys.u()[k] = u0 - h;
+      const double em = energy();
+      sys.u()[k] = u0;
+      const double F = -(ep - em) / (2 * h), Fm = a[k] * sys.points.rho[q] * sys.points.vol[q];
+      worst = std::max(worst, std::abs(F - Fm) / std::abs(Fm));
+    }
+  MESSAGE(fmt::format("max |F + dU/du| / |F| over 14 components: {:.2e}", worst));
+  CHECK(worst < 1e-7);  // central differences: h^2 terms and round-off of U ~ 1e-10 here
 }
