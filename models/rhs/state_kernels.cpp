@@ -25,41 +25,25 @@
 namespace pdlab::statek {
 namespace {
 
-static_assert(kLanes == 16, "the vector types below hold 16 lanes");
-typedef float vf16 __attribute__((vector_size(64)));
-typedef double vd16 __attribute__((vector_size(128)));
-typedef int32_t vi16 __attribute__((vector_size(64)));
-typedef int64_t vl16 __attribute__((vector_size(128)));
+static_assert(kLanes == 16, "the vector widths below divide 16 lanes");
+// Generic vectors of one register's width on each target (GCC vector extensions).
+typedef float vf4 __attribute__((vector_size(16)));
 typedef float vf8 __attribute__((vector_size(32)));
+typedef float vf16 __attribute__((vector_size(64)));
+typedef double vd2 __attribute__((vector_size(16)));
+typedef double vd4 __attribute__((vector_size(32)));
 typedef double vd8 __attribute__((vector_size(64)));
-template <class Real>
-struct VT;
-template <>
-struct VT<float> {
-  using V = vf16;
-  using M = vi16;
-};
-template <>
-struct VT<double> {
-  using V = vd16;
-  using M = vl16;
-};
+typedef int32_t vi4 __attribute__((vector_size(16)));
+typedef int32_t vi8 __attribute__((vector_size(32)));
+typedef int32_t vi16 __attribute__((vector_size(64)));
+typedef int64_t vl2 __attribute__((vector_size(16)));
+typedef int64_t vl4 __attribute__((vector_size(32)));
+typedef int64_t vl8 __attribute__((vector_size(64)));
 
 // Points of a bond that come together (fragments, no contact model): the force's denominator is
 // clamped as in the bond-based loops (bond_kernels.cpp, kDenomFloor), an exact no-op otherwise.
 template <class Real>
 inline constexpr Real kDenomFloor = Real(0x1p-40);
-
-// Whether any lane of a mask is set (the generic form; the AVX-512 and AVX2 blocks test vi16 masks
-// with their own instructions).
-template <class M>
-PDLAB_SK_INLINE bool any_lane_generic(const M& m) {
-  uint64_t w[sizeof(M) / 8];
-  std::memcpy(w, &m, sizeof m);
-  uint64_t o = 0;
-  for (uint64_t x : w) o |= x;
-  return o != 0;
-}
 
 template <class Real>
 PDLAB_SK_INLINE void record_break(const Rows<Real>& R, uint32_t i, uint32_t k, uint32_t p, Tally& t) {
@@ -99,24 +83,38 @@ PDLAB_SK_INLINE void finish_row(const Rows<Real>& R, uint32_t i, double S, doubl
 namespace avx512 {
 namespace {
 PDLAB_SK_INLINE vf16 vsqrt(vf16 v) { return reinterpret_cast<vf16>(_mm512_sqrt_ps(reinterpret_cast<__m512>(v))); }
-PDLAB_SK_INLINE vd16 vsqrt(vd16 v) {
-  __m512d h[2];
-  std::memcpy(h, &v, sizeof v);
-  h[0] = _mm512_sqrt_pd(h[0]), h[1] = _mm512_sqrt_pd(h[1]);
-  std::memcpy(&v, h, sizeof v);
-  return v;
-}
+PDLAB_SK_INLINE vd8 vsqrt(vd8 v) { return reinterpret_cast<vd8>(_mm512_sqrt_pd(reinterpret_cast<__m512d>(v))); }
 PDLAB_SK_INLINE bool any_lane(vi16 m) {
   const __m512i x = reinterpret_cast<__m512i>(m);
   return _mm512_test_epi32_mask(x, x) != 0;
 }
-PDLAB_SK_INLINE bool any_lane(vl16 m) { return any_lane_generic(m); }
+PDLAB_SK_INLINE bool any_lane(vl8 m) {
+  const __m512i x = reinterpret_cast<__m512i>(m);
+  return _mm512_test_epi64_mask(x, x) != 0;
+}
 // lanes 0-7 and 8-15 of v in double
 PDLAB_SK_INLINE void widen(vf16 v, vd8& lo, vd8& hi) {
   const __m512 x = reinterpret_cast<__m512>(v);
   lo = reinterpret_cast<vd8>(_mm512_cvtps_pd(_mm512_castps512_ps256(x)));
   hi = reinterpret_cast<vd8>(_mm512_cvtps_pd(_mm256_castpd_ps(_mm512_extractf64x4_pd(_mm512_castps_pd(x), 1))));
 }
+#include "state_kernels_acc.inc"
+template <class Real>
+struct Nat;
+template <>
+struct Nat<float> {
+  using V = vf16;
+  using M = vi16;
+  static constexpr uint32_t W = 16;
+  using Acc = AccF<vf16, vd8, widen, 16>;
+};
+template <>
+struct Nat<double> {
+  using V = vd8;
+  using M = vl8;
+  static constexpr uint32_t W = 8;
+  using Acc = AccD<vd8>;
+};
 #include "state_kernels.inc"
 }  // namespace
 }  // namespace avx512
@@ -134,33 +132,38 @@ PDLAB_SK_INLINE void widen(vf16 v, vd8& lo, vd8& hi) {
 #endif
 namespace avx2 {
 namespace {
-PDLAB_SK_INLINE vf16 vsqrt(vf16 v) {
-  __m256 h[2];
-  std::memcpy(h, &v, sizeof v);
-  h[0] = _mm256_sqrt_ps(h[0]), h[1] = _mm256_sqrt_ps(h[1]);
-  std::memcpy(&v, h, sizeof v);
-  return v;
+PDLAB_SK_INLINE vf8 vsqrt(vf8 v) { return reinterpret_cast<vf8>(_mm256_sqrt_ps(reinterpret_cast<__m256>(v))); }
+PDLAB_SK_INLINE vd4 vsqrt(vd4 v) { return reinterpret_cast<vd4>(_mm256_sqrt_pd(reinterpret_cast<__m256d>(v))); }
+PDLAB_SK_INLINE bool any_lane(vi8 m) {
+  const __m256i x = reinterpret_cast<__m256i>(m);
+  return !_mm256_testz_si256(x, x);
 }
-PDLAB_SK_INLINE vd16 vsqrt(vd16 v) {
-  __m256d h[4];
-  std::memcpy(h, &v, sizeof v);
-  for (auto& x : h) x = _mm256_sqrt_pd(x);
-  std::memcpy(&v, h, sizeof v);
-  return v;
+PDLAB_SK_INLINE bool any_lane(vl4 m) {
+  const __m256i x = reinterpret_cast<__m256i>(m);
+  return !_mm256_testz_si256(x, x);
 }
-PDLAB_SK_INLINE void widen(vf16 v, vd8& lo, vd8& hi) {
-  vf8 h[2];
-  std::memcpy(h, &v, sizeof v);
-  lo = __builtin_convertvector(h[0], vd8);
-  hi = __builtin_convertvector(h[1], vd8);
+PDLAB_SK_INLINE void widen(vf8 v, vd4& lo, vd4& hi) {
+  const __m256 x = reinterpret_cast<__m256>(v);
+  lo = reinterpret_cast<vd4>(_mm256_cvtps_pd(_mm256_castps256_ps128(x)));
+  hi = reinterpret_cast<vd4>(_mm256_cvtps_pd(_mm256_extractf128_ps(x, 1)));
 }
-PDLAB_SK_INLINE bool any_lane(vi16 m) {
-  __m256i h[2];
-  std::memcpy(h, &m, sizeof m);
-  const __m256i o = _mm256_or_si256(h[0], h[1]);
-  return !_mm256_testz_si256(o, o);
-}
-PDLAB_SK_INLINE bool any_lane(vl16 m) { return any_lane_generic(m); }
+#include "state_kernels_acc.inc"
+template <class Real>
+struct Nat;
+template <>
+struct Nat<float> {
+  using V = vf8;
+  using M = vi8;
+  static constexpr uint32_t W = 8;
+  using Acc = AccF<vf8, vd4, widen, 8>;
+};
+template <>
+struct Nat<double> {
+  using V = vd4;
+  using M = vl4;
+  static constexpr uint32_t W = 4;
+  using Acc = AccD<vd4>;
+};
 #include "state_kernels.inc"
 }  // namespace
 }  // namespace avx2
@@ -172,30 +175,32 @@ PDLAB_SK_INLINE bool any_lane(vl16 m) { return any_lane_generic(m); }
 
 namespace sse2 {
 namespace {
-PDLAB_SK_INLINE vf16 vsqrt(vf16 v) {
-  __m128 h[4];
-  std::memcpy(h, &v, sizeof v);
-  for (auto& x : h) x = _mm_sqrt_ps(x);
-  std::memcpy(&v, h, sizeof v);
-  return v;
+PDLAB_SK_INLINE vf4 vsqrt(vf4 v) { return reinterpret_cast<vf4>(_mm_sqrt_ps(reinterpret_cast<__m128>(v))); }
+PDLAB_SK_INLINE vd2 vsqrt(vd2 v) { return reinterpret_cast<vd2>(_mm_sqrt_pd(reinterpret_cast<__m128d>(v))); }
+PDLAB_SK_INLINE bool any_lane(vi4 m) { return _mm_movemask_epi8(reinterpret_cast<__m128i>(m)) != 0; }
+PDLAB_SK_INLINE bool any_lane(vl2 m) { return _mm_movemask_epi8(reinterpret_cast<__m128i>(m)) != 0; }
+PDLAB_SK_INLINE void widen(vf4 v, vd2& lo, vd2& hi) {
+  const __m128 x = reinterpret_cast<__m128>(v);
+  lo = reinterpret_cast<vd2>(_mm_cvtps_pd(x));
+  hi = reinterpret_cast<vd2>(_mm_cvtps_pd(_mm_movehl_ps(x, x)));
 }
-PDLAB_SK_INLINE vd16 vsqrt(vd16 v) {
-  __m128d h[8];
-  std::memcpy(h, &v, sizeof v);
-  for (auto& x : h) x = _mm_sqrt_pd(x);
-  std::memcpy(&v, h, sizeof v);
-  return v;
-}
-PDLAB_SK_INLINE void widen(vf16 v, vd8& lo, vd8& hi) {
-  vf8 h[2];
-  std::memcpy(h, &v, sizeof v);
-  lo = __builtin_convertvector(h[0], vd8);
-  hi = __builtin_convertvector(h[1], vd8);
-}
-template <class M>
-PDLAB_SK_INLINE bool any_lane(M m) {
-  return any_lane_generic(m);
-}
+#include "state_kernels_acc.inc"
+template <class Real>
+struct Nat;
+template <>
+struct Nat<float> {
+  using V = vf4;
+  using M = vi4;
+  static constexpr uint32_t W = 4;
+  using Acc = AccF<vf4, vd2, widen, 4>;
+};
+template <>
+struct Nat<double> {
+  using V = vd2;
+  using M = vl2;
+  static constexpr uint32_t W = 2;
+  using Acc = AccD<vd2>;
+};
 #include "state_kernels.inc"
 }  // namespace
 }  // namespace sse2
