@@ -179,7 +179,8 @@ uint32_t build_units(const Points& P, const BondFamily& B, Loops<Real>& L) {
 template <class Real>
 class StateBased final : public RightHandSide {
 public:
-  StateBased(double nu, bool strain, bondk::Isa isa) : nu_(nu), strain_(strain), kern_(statek::kernels<Real>(isa)) {}
+  StateBased(double nu, bool strain, bondk::Isa isa)
+      : nu_(nu), strain_(strain), isa_(isa), kern_(statek::kernels<Real>(isa)) {}
 
   // The 2D bulk and shear moduli for Young's modulus E (header comment).
   double bulk2d(double E) const {
@@ -224,10 +225,14 @@ public:
   // Long-wave in-plane P-wave speed: sqrt(M / rho) with the P-wave modulus M = k' + mu, i.e.
   // E / (1 - nu^2) in plane stress and E (1 - nu) / ((1 + nu)(1 - 2 nu)) in plane strain.
   double wave_speed(double E, double rho) const override { return std::sqrt((bulk2d(E) + shear(E)) / rho); }
-  // Rates per thread measured on rousseau_single (pdlab bench, BM_sb_fused on one thread of a
-  // 2-core x86-64 with AVX-512, docs/performance.md: mixed 8.3e8/s, double 8.3e7/s), rounded
-  // down for the energy samples and the framework's share, so that estimates err long.
-  double bond_updates_per_second() const override { return std::is_same_v<Real, float> ? 6e8 : 7e7; }
+  // Rates per thread measured on rousseau_single (pdlab bench, BM_sb_fused* on one thread of a
+  // 2-core x86-64 with AVX-512, docs/performance.md: mixed 8.4e8/s with AVX-512, 4.5e8/s AVX2,
+  // 3.1e8/s SSE2; double 2.0e8/s), rounded down for the energy samples and the framework's
+  // share, so that estimates err long.
+  double bond_updates_per_second() const override {
+    if (!std::is_same_v<Real, float>) return 1.5e8;
+    return isa_ == bondk::Isa::Avx512 ? 6e8 : isa_ == bondk::Isa::Avx2 ? 3.5e8 : 2.3e8;
+  }
 
   const std::vector<double>* bond_array(const std::string& name) const override {
     if (name == "influence_volume") return &om_;       // w beta V_j [m^3]
@@ -247,6 +252,7 @@ private:
 
   double nu_;
   bool strain_;
+  bondk::Isa isa_;
   statek::Kernels<Real> kern_;
   const Points* P_ = nullptr;
   BondFamily* B_ = nullptr;
