@@ -1,7 +1,7 @@
 // The state-based model's two bond loops (state_kernels.hpp), written once (state_kernels.inc)
-// on generic vectors of kLanes lanes and compiled three times, for any x86-64 (SSE2), AVX2 and
-// AVX-512, each block with its target and its vector square root (picked once at run time, where
-// the CPU has them). This file is compiled with -ffp-contract=off (no multiply-add fused) and
+// on generic vectors of one register's width and compiled three times, for any x86-64 (SSE2,
+// 4 float lanes), AVX2 (8) and AVX-512 (16), each block with its target, its vector types and its
+// square root, widening and mask test (picked once at run time, where the CPU has them). This file is compiled with -ffp-contract=off (no multiply-add fused) and
 // -fno-math-errno (the scalar sqrt of the single rows is an instruction; its argument is clamped
 // at 0): every instruction set performs the same IEEE operations on every lane, in the same order.
 #include "state_kernels.hpp"
