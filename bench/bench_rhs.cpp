@@ -11,7 +11,7 @@
 //   BM_verlet_step    one whole velocity-Verlet step (System::fused_verlet_step): kick and drift, break +
 //                     force, kick, with the point updates folded into the fused pass
 //   BM_register_limit the grouped AVX-512 loop's instructions on register data: its arithmetic limit
-//   BM_plain_fused    the plain fused scalar loop of issue 8 (force and break test in one pass,
+//   BM_plain_fused    the plain fused scalar loop (force and break test in one pass,
 //                     float bond constants, double positions, CSR order), kept for comparison
 //   BM_reference_loop the textbook double loop (branch on broken, divide for the stretch)
 //   BM_whole_run      (runs first) `pdlab run experiments/rousseau_single.toml` as a child process, asking for
@@ -246,7 +246,7 @@ void BM_register_limit(benchmark::State& st) {
   count(st, static_cast<double>(kIter * 8 * 16));
 }
 
-// Issue 8's plain fused loop: one directed bond per iteration, force and break test in one pass,
+// The plain fused loop: one directed bond per iteration, force and break test in one pass,
 // float bond constants (kf, rc2), double positions and displacements.
 void BM_plain_fused(benchmark::State& st) {
   omp_set_num_threads(static_cast<int>(st.range(0)));
@@ -513,7 +513,7 @@ void print_summary(const Collector& c) {
                            {"BM_fused_double", "break + force, double"},
                            {"BM_energy", "strain energy density, mixed"},
                            {"BM_register_limit", "arithmetic limit (registers only)"},
-                           {"BM_plain_fused", "plain fused loop (issue 8)"},
+                           {"BM_plain_fused", "plain fused loop"},
                            {"BM_reference_loop", "textbook double loop"},
                            {"BM_sb_fused", "state-based: break + dil. + force"},
                            {"BM_sb_rhs", "state-based: dil. + force"},

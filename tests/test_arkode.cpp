@@ -383,7 +383,7 @@ CrackRun run_rousseau(const std::vector<std::string>& overrides) {
 
 TEST_CASE("arkode: on rousseau_single, fixed-step Bogacki-Shampine at the paper's dt matches velocity Verlet "
           "(initiation within 1%, damage differing in < 1% of points) and an adaptive run reports its steps") {
-  // The criteria. Both runs use the default (mixed-precision) right-hand side.
+  // The criteria. Both runs use the default (mixed-precision) right-hand side.
   const CrackRun vv = run_rousseau({});
   const CrackRun bs = run_rousseau({"time.integrator=arkode", "time.arkode.method=ARKODE_BOGACKI_SHAMPINE_4_2_3"});
   REQUIRE(vv.initiation);

@@ -12,7 +12,7 @@
 //      with double ones except for bonds whose stretch lies within float rounding of s0.
 //   4. rousseau_single at paper resolution (experiments/rousseau_single.toml), mixed against an
 //      all-double run: the same crack initiation step and damage differing in < 0.5% of the
-//      points at the end (the issue's criterion).
+//      points at the end (the criterion).
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -301,7 +301,7 @@ TEST_CASE("twins: in mixed precision a bond and its twin break in the same pass;
 
 TEST_CASE("precision: rousseau_single in mixed precision matches an all-double run (same initiation step, "
           "damage differing in < 0.5% of points)") {
-  // The issue's criterion, on the paper's plate and load (experiments/rousseau_single.toml), to
+  // The criterion, on the paper's plate and load (experiments/rousseau_single.toml), to
   // the end of the experiment (150 us, 3750 steps). No observers, no output: System and
   // integrator only, on all available threads (thread count does not change results, above).
   register_builtin_plugins();

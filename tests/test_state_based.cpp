@@ -101,7 +101,7 @@ struct Case {
   const char* plane;
   double nu;
 };
-// The list: plane stress nu = 0.1, 0.25, 1/3, 0.45; plane strain 0.1, 0.25, 0.4.
+// The cases: plane stress nu = 0.1, 0.25, 1/3, 0.45; plane strain 0.1, 0.25, 0.4.
 const Case kHookeCases[] = {{"stress", 0.1}, {"stress", 0.25}, {"stress", 1.0 / 3.0}, {"stress", 0.45},
                             {"strain", 0.1}, {"strain", 0.25}, {"strain", 0.4}};
 

@@ -1052,7 +1052,7 @@ TEST_CASE("neighbours: cell_list_families equals brute_force_families on random 
 }
 
 TEST_CASE("velocity Verlet: total energy KE + SE within 1e-4 over 10000 steps at half the stable step (smooth free vibration)") {
-  // The issue's literal criterion. Velocity Verlet's plain energy oscillates by ~(w h)^2/4 of each
+  // The literal criterion. Velocity Verlet's plain energy oscillates by ~(w h)^2/4 of each
   // mode's share (see the test above), so it holds for a vibration whose energy sits in modes that
   // are slow against the step. A smooth field on a free plate still excites fast edge modes, so
   // the initial field is low-pass filtered first: 3000 steps of u <- u + tau a(u) (tau = 0.3
