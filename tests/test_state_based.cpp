@@ -539,6 +539,21 @@ TEST_CASE("state-based velocity Verlet: the stable-step estimate holds, and the 
 // 7. Speed changes no answer
 // =====================================================================================
 
+// A graded 20 mm wide plate of the given length, dx = 0.5 mm, m = 3, nu = 0.3, composite weighted
+// bonds, G0 = 5 J/m^2: the fracture runs below build on it.
+static Plate graded_fracture_plate(double length) {
+  Plate p;
+  p.length = length;
+  p.width = 0.020;
+  p.dx = 0.5e-3;
+  p.m = 3;
+  p.nu = 0.3;
+  p.gradient = "linear";
+  p.bond = "composite_weighted";
+  p.G0 = 5;
+  return p;
+}
+
 namespace {
 // A small fracture run (pre-crack, impact, no-fail box) with `threads` threads; the final state
 // and the broken flags.
@@ -550,15 +565,7 @@ struct RunResult {
 RunResult small_fracture_run(int threads, const std::string& simd, const std::string& precision) {
   const int saved = omp_get_max_threads();
   omp_set_num_threads(threads);
-  Plate p;
-  p.length = 0.040;
-  p.width = 0.020;
-  p.dx = 0.5e-3;
-  p.m = 3;
-  p.nu = 0.3;
-  p.gradient = "linear";
-  p.bond = "composite_weighted";
-  p.G0 = 5;
+  Plate p = graded_fracture_plate(0.040);
   p.precision = precision;
   p.extra = fmt::format(
       "[[crack]]\nfrom = [0.020, 0.0]\nto = [0.020, 0.006]\n"
@@ -704,15 +711,7 @@ TEST_CASE("state-based restore: a fresh set-up from the broken flags gives the s
   // A checkpoint's restore writes `broken` into a freshly built System and calls bonds_changed():
   // the model must rebuild exactly what the running one holds (its weighted volume counts every
   // bond of the family, its N the intact ones), or a resumed run would differ.
-  Plate p;
-  p.length = 0.030;
-  p.width = 0.020;
-  p.dx = 0.5e-3;
-  p.m = 3;
-  p.nu = 0.3;
-  p.gradient = "linear";
-  p.bond = "composite_weighted";
-  p.G0 = 5;
+  Plate p = graded_fracture_plate(0.030);
   p.extra = "[[crack]]\nfrom = [0.015, 0.0]\nto = [0.015, 0.005]\n"
             "[[load]]\nkind = \"traction\"\nedge = \"top\"\nspan = [0.012, 0.018]\ntraction = [0.0, -200.0e6]\n";
   const ExperimentConfig cfg = p.config();
