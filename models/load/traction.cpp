@@ -46,6 +46,7 @@ void check(const ParamValues& p, const ExperimentConfig& c, Section& s) {
   check_history(p, s);
   if (!s.has("span")) return;
   const auto& sp = p.reals("span");
+  if (sp.size() != 2) s.fail("span", fmt::format("expected [a, b] in m (two numbers), got {} numbers", sp.size()));
   const std::string& edge = p.string("edge");
   const double len = edge_length(c, edge), tol = 1e-9 * len;
   if (!(sp[1] > sp[0]) || sp[0] < -tol || sp[1] > len + tol)
