@@ -45,6 +45,7 @@ find_package(MPI COMPONENTS C QUIET)
 option(PDLAB_MPI "Build the MPI domain decomposition (OpenMPI)" ${MPI_C_FOUND})
 if(PDLAB_MPI)
   find_package(MPI REQUIRED COMPONENTS C)
+  find_package(SUNDIALS REQUIRED COMPONENTS nvecparallel)
 endif()
 
 add_compile_options(-Wall -Wextra)
@@ -81,7 +82,8 @@ target_link_libraries(pdlab_core PUBLIC
   OpenMP::OpenMP_CXX Eigen3::Eigen
   PRIVATE SUNDIALS::arkode SUNDIALS::nvecserial hdf5::hdf5 ${CMAKE_DL_LIBS})
 if(PDLAB_MPI)
-  target_link_libraries(pdlab_core PRIVATE MPI::MPI_C)
+  # SUNDIALS' parallel vector: ARKODE over MPI ranks (models/integrator/arkode.cpp).
+  target_link_libraries(pdlab_core PRIVATE MPI::MPI_C SUNDIALS::nvecparallel)
   target_compile_definitions(pdlab_core PRIVATE PDLAB_MPI=1)
 endif()
 

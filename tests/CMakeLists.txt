@@ -121,6 +121,28 @@ if(PDLAB_MPI AND MPIEXEC_EXECUTABLE AND NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
                    $<TARGET_FILE:mpi_broken_flags> ${MPIEXEC_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/data/mpi_plate.toml
                    ${CMAKE_CURRENT_BINARY_DIR}/mpi_identity)
   set_tests_properties(test_mpi PROPERTIES LABELS mpi TIMEOUT 300 ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
+  # ARKODE over ranks (SUNDIALS' parallel vector): a fixed-step and an adaptive Runge-Kutta run on
+  # 2 and 3 ranks, bit for bit the plain run; the adaptive one's steps come from the error test's
+  # norm, which is summed across the ranks in one process's order.
+  foreach(mode fixed adaptive)
+    if(mode STREQUAL "adaptive")
+      set(arkode_sets time.arkode.adaptive=true time.arkode.rtol=1e-5 time.arkode.atol=1e-9)
+    else()
+      set(arkode_sets time.arkode.adaptive=false)
+    endif()
+    add_test(NAME test_mpi_arkode_${mode}
+             COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/mpi/identity.py $<TARGET_FILE:pdlab>
+                     $<TARGET_FILE:mpi_broken_flags> ${MPIEXEC_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/data/mpi_plate.toml
+                     ${CMAKE_CURRENT_BINARY_DIR}/mpi_arkode_${mode} --ranks 2,3
+                     time.integrator=arkode time.arkode.method=ARKODE_BOGACKI_SHAMPINE_4_2_3 ${arkode_sets})
+    set_tests_properties(test_mpi_arkode_${mode} PROPERTIES LABELS mpi TIMEOUT 300 ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
+  endforeach()
+  # The state-based model over ranks: its ghosts' 1/m, tau, X and Z come from their owners.
+  add_test(NAME test_mpi_state_based
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/mpi/identity.py $<TARGET_FILE:pdlab>
+                   $<TARGET_FILE:mpi_broken_flags> ${MPIEXEC_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/data/mpi_plate.toml
+                   ${CMAKE_CURRENT_BINARY_DIR}/mpi_state_based --ranks 2,3 model.rhs=state_based model.state_based.nu=0.25)
+  set_tests_properties(test_mpi_state_based PROPERTIES LABELS mpi TIMEOUT 300 ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
 endif()
 
 # The Python package (python/, docs/python.md): pytest under Debian's interpreter, one ctest test

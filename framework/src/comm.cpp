@@ -51,6 +51,11 @@ void start(int* argc, char*** argv) {
   if (!std::getenv("OMP_NUM_THREADS")) omp_set_num_threads(std::max(1, omp_get_num_procs() / local_ranks()));
 }
 
+const void* native() {
+  static const MPI_Comm world = MPI_COMM_WORLD;
+  return g_started ? &world : nullptr;
+}
+
 void stop() {
   if (g_started) MPI_Finalize();
   g_started = false;
@@ -156,6 +161,7 @@ std::vector<uint64_t> gather_to_root(const std::vector<uint64_t>& mine) { return
 void broadcast(double*, size_t, int) {}
 void broadcast(uint8_t*, size_t, int) {}
 void barrier() {}
+const void* native() { return nullptr; }
 void exchange(const std::vector<Transfer>&, const std::vector<Transfer>&) {}
 
 #endif

@@ -136,6 +136,10 @@ private:
   }
 
   void check_options() const {
+    if (sys_->decomp && !integ_->can_decompose())
+      throw InputError(cfg_.file, 0, "time.integrator",
+                       fmt::format("expected an integrator that runs over MPI ranks (velocity_verlet, arkode) in a run over {} "
+                                   "ranks ('{}' runs on one process only)", comm::size(), cfg_.time.integrator));
     const bool ckpt = opt_.checkpoint_interval >= 0;
     if ((ckpt || opt_.resume) && !integ_->can_checkpoint())
       throw InputError(cfg_.file, 0, "time.integrator",

@@ -199,14 +199,22 @@ void System::setup_model() {
   rule = make_plugin<BondRule>(cfg_.model.bond, cfg_.model.bond_params, cfg_.file);
   failure = make_plugin<BondFailure>(cfg_.model.failure, cfg_.model.failure_params, cfg_.file);
   rhs_model = make_plugin<RightHandSide>(cfg_.model.rhs, cfg_.model.rhs_params, cfg_.file);
-  if (decomp && rhs_model->capabilities().precompute)  // its pass would need a second exchange
+  const RightHandSide::Capabilities caps = rhs_model->capabilities();
+  if (decomp && caps.precompute && !caps.decomposes_precompute)  // its pass would read stale ghosts
     throw InputError(cfg_.file, 0, "model.rhs",
-                     fmt::format("expected a model without a precompute pass in a run over MPI ranks ('{}' has one)", cfg_.model.rhs));
-  rhs_model->setup({points, bonds, horizon, *material, *kernel, *rule, *failure});
+                     fmt::format("expected a model that runs over MPI ranks ('{}' has a precompute pass that does not fill "
+                                 "its ghosts: RightHandSide::SetupContext::fill_ghosts)", cfg_.model.rhs));
+  rhs_model->setup(model_context());
+}
+
+RightHandSide::SetupContext System::model_context() {
+  RightHandSide::SetupContext c{points, bonds, horizon, *material, *kernel, *rule, *failure, {}};
+  if (decomp) c.fill_ghosts = [this](double* data, size_t comps) { exchange_points(data, comps); };
+  return c;
 }
 
 void System::bonds_changed() {
-  rhs_model->setup({points, bonds, horizon, *material, *kernel, *rule, *failure});
+  rhs_model->setup(model_context());
   std::fill(bonds.row_broke.begin(), bonds.row_broke.end(), 1);
   energy_valid_ = false;
 }

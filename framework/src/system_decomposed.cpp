@@ -22,10 +22,6 @@ namespace pdlab {
 void System::decompose() {
   if (comm::size() < 2) return;
   const int ranks = comm::size();
-  if (cfg_.time.integrator != "velocity_verlet")
-    throw InputError(cfg_.file, 0, "time.integrator",
-                     fmt::format("expected velocity_verlet in a run over {} MPI ranks ('{}' runs on one process only)", ranks,
-                                 cfg_.time.integrator));
   if (ranks > points.ny)
     throw InputError(cfg_.file, 0, "discretization.dx",
                      fmt::format("expected at least one grid row per MPI rank: {} ranks, {} rows", ranks, points.ny));
@@ -61,14 +57,21 @@ void System::map_loads_to_local() {
   load_owned_ = comm::all_gather(owned);
 }
 
-void System::exchange_halo(double* u) {
+void System::exchange_points(double* data, size_t comps) {
   const auto t0 = std::chrono::steady_clock::now();
   const Decomposition& d = *decomp;
   static thread_local std::vector<comm::Transfer> sends, receives;
   sends.clear(), receives.clear();
-  for (const auto& s : d.sends) sends.push_back({s.peer, u + 2 * s.begin, 2 * s.count});
-  for (const auto& r : d.receives) receives.push_back({r.peer, u + 2 * r.begin, 2 * r.count});
+  for (const auto& s : d.sends) sends.push_back({s.peer, data + comps * s.begin, comps * s.count});
+  for (const auto& r : d.receives) receives.push_back({r.peer, data + comps * r.begin, comps * r.count});
   comm::exchange(sends, receives);
+  halo_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+void System::exchange_halo(double* u) {
+  const Decomposition& d = *decomp;
+  exchange_points(u, 2);
+  const auto t0 = std::chrono::steady_clock::now();
   double a[2] = {u[2 * d.anchor_local], u[2 * d.anchor_local + 1]};
   comm::broadcast(a, 2, d.anchor_owner);
   u[2 * d.anchor_local] = a[0], u[2 * d.anchor_local + 1] = a[1];

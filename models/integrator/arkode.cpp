@@ -44,11 +44,32 @@
 // that node and costs no right-hand sides (the default degree for 5th-order tables costs an extra
 // evaluation per stop). The post-process hook reports ERKStepGetLastStep one step late in 6.4, so
 // the step sizes in stats() are the differences of the hook's times.
+//
+// Over MPI ranks (docs/scaling.md). ARKODE's vector is SUNDIALS' parallel vector
+// (nvector_parallel) over the owned points, [u_owned, v_owned] on each rank in a buffer of its
+// own; its global length is one process's, 4 N. The right-hand side puts a stage's owned u into
+// a copy of the held displacements, whose ghosts System::acceleration fills from their owners,
+// and returns [v_owned, a_owned]. The post-process hook copies the accepted owned state into
+// System::state, fills its ghosts, breaks bonds and runs the observers, then copies the owned
+// state back (prescribed motions set it). Every vector operation ERKStep takes is one per entry,
+// the same arithmetic as the serial vector's, except the weighted RMS norm of the error test: the
+// parallel vector's sums each rank's part and adds the parts in MPI_Allreduce's order, which is
+// not one process's sequential sum. It is replaced by a sum that continues from rank to rank in rank order
+// (comm::ordered_sum), the u half and then the v half as one process's vector lays them out, so
+// that adaptive steps too are bit for bit one process's on any number of ranks. The price: two
+// passes of size() - 1 hops per norm, one norm per step attempt.
 #include <arkode/arkode_erkstep.h>
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
+#ifdef PDLAB_MPI
+#define OMPI_SKIP_MPICXX 1  // the C API only (comm.cpp)
+#define MPICH_SKIP_MPICXX 1
+#include <mpi.h>
+#include <nvector/nvector_parallel.h>
+#endif
 
 #include <algorithm>
+#include <cmath>
 #include <exception>
 #include <iterator>
 #include <stdexcept>
@@ -57,6 +78,7 @@
 
 #include <fmt/core.h>
 
+#include "pdlab/comm.hpp"
 #include "pdlab/error.hpp"
 #include "pdlab/integrator.hpp"
 
@@ -125,10 +147,9 @@ public:
     failed_ = false;
     pending_ = nullptr;
     accepted_h_.clear();
-    const sunindextype len = static_cast<sunindextype>(4 * sys.n());
     if (SUNContext_Create(nullptr, &ctx_) != 0) throw std::runtime_error("arkode: SUNContext_Create failed");
-    y_ = N_VMake_Serial(len, sys.state.data(), ctx_);
-    if (!y_) throw std::runtime_error("arkode: N_VMake_Serial failed");
+    make_vector(sys);
+    const sunindextype len = static_cast<sunindextype>(split_ ? 4 * owned_ : 4 * sys.n());  // this rank's entries
     mem_ = ERKStepCreate(&ArkodeErk::rhs, t0, y_, ctx_);
     if (!mem_) throw std::runtime_error("arkode: ERKStepCreate failed");
     check(ERKStepSetErrHandlerFn(mem_, &ArkodeErk::error_handler, this), "ERKStepSetErrHandlerFn");
@@ -161,6 +182,7 @@ public:
     double tret = t_;
     last_error_.clear();
     const int flag = ERKStepEvolve(mem_, t_stop, y_, &tret, ARK_NORMAL);
+    if (split_ && flag >= 0 && !pending_) scatter(N_VGetArrayPointer(y_), *sys_);  // y_ is System::state where not split
     if (pending_) {
       failed_ = true;
       std::exception_ptr e = pending_;
@@ -181,6 +203,7 @@ public:
     t_ = t_stop;  // tret == t_stop (ARK_TSTOP_RETURN)
   }
 
+  bool can_decompose() const override { return true; }
   double time() const override { return t_; }
   long steps() const override { return steps_; }
 
@@ -225,9 +248,13 @@ private:
   static int rhs(double t, N_Vector y, N_Vector ydot, void* self_ptr) {
     auto* self = static_cast<ArkodeErk*>(self_ptr);
     try {
-      const size_t m = 2 * self->sys_->n();
       const double* Y = N_VGetArrayPointer(y);
       double* F = N_VGetArrayPointer(ydot);
+      if (self->split_) {
+        self->split_rhs(t, Y, F);
+        return 0;
+      }
+      const size_t m = 2 * self->sys_->n();
       std::copy(Y + m, Y + 2 * m, F);
       self->sys_->acceleration(t, Y, F + m);
       return 0;
@@ -242,13 +269,19 @@ private:
     auto* self = static_cast<ArkodeErk*>(self_ptr);
     try {
       System& S = *self->sys_;
-      const double* Y = N_VGetArrayPointer(y);
-      if (Y != S.state.data()) std::copy(Y, Y + S.state.size(), S.state.begin());  // not in 6.4: y is the state
+      double* Y = N_VGetArrayPointer(y);
+      if (self->split_) {
+        self->scatter(Y, S);
+        if (!S.config().model.fracture) S.exchange_halo(S.u());  // break_bonds fills the ghosts where it runs
+      } else if (Y != S.state.data()) {
+        std::copy(Y, Y + S.state.size(), S.state.begin());  // not in 6.4: y is the state
+      }
       if (self->adaptive_) self->accepted_h_.push_back(t - self->t_);
       self->t_ = t;
       ++self->steps_;
       S.break_bonds(t, S.u());
       S.step_accepted(self->steps_, t);
+      if (self->split_) self->gather(S, Y);  // the prescribed motions step_accepted set
       return 0;
     } catch (...) {
       self->pending_ = std::current_exception();
@@ -275,6 +308,73 @@ private:
                                            last_error_.empty() ? "" : ": ", last_error_));
   }
 
+  // The serial vector over System::state on one process; over MPI ranks the parallel vector over
+  // the owned points (header comment).
+  void make_vector(System& sys) {
+    split_ = sys.decomp.has_value();
+    if (!split_) {
+      y_ = N_VMake_Serial(static_cast<sunindextype>(4 * sys.n()), sys.state.data(), ctx_);
+      if (!y_) throw std::runtime_error("arkode: N_VMake_Serial failed");
+      return;
+    }
+#ifdef PDLAB_MPI
+    begin_ = sys.owned_begin();
+    owned_ = sys.owned_end() - begin_;
+    own_.assign(4 * owned_, 0.0);
+    gather(sys, own_.data());
+    work_u_.assign(sys.u(), sys.u() + 2 * sys.n());
+    work_a_.assign(2 * sys.n(), 0.0);
+    const sunindextype global = static_cast<sunindextype>(4 * sys.total_points());
+    y_ = N_VMake_Parallel(*static_cast<const MPI_Comm*>(comm::native()), static_cast<sunindextype>(own_.size()), global,
+                          own_.data(), ctx_);
+    if (!y_) throw std::runtime_error("arkode: N_VMake_Parallel failed");
+    y_->ops->nvwrmsnorm = &ArkodeErk::ordered_wrms_norm;  // clones copy the operations
+#else
+    throw std::logic_error("arkode: a decomposed System in a build without MPI");
+#endif
+  }
+
+  // The owned points' [u, v] of System::state to and from the split vector's layout.
+  void gather(const System& S, double* Y) const {
+    const size_t m = 2 * owned_;
+    std::copy_n(S.u() + 2 * begin_, m, Y);
+    std::copy_n(S.v() + 2 * begin_, m, Y + m);
+  }
+  void scatter(const double* Y, System& S) const {
+    const size_t m = 2 * owned_;
+    std::copy_n(Y, m, S.u() + 2 * begin_);
+    std::copy_n(Y + m, m, S.v() + 2 * begin_);
+  }
+
+  // f = [v_owned, a_owned] for the owned [u, v] in Y; the ghosts of u come from their owners.
+  void split_rhs(double t, const double* Y, double* F) {
+    const size_t m = 2 * owned_;
+    std::copy_n(Y, m, work_u_.data() + 2 * begin_);
+    sys_->acceleration(t, work_u_.data(), work_a_.data());
+    std::copy_n(Y + m, m, F);
+    std::copy_n(work_a_.data() + 2 * begin_, m, F + m);
+  }
+
+#ifdef PDLAB_MPI
+  // sqrt(sum_i (x_i w_i)^2 / N) over the whole plate's vector, summed in one process's order:
+  // the u entries of rank 0, 1, ..., then the v entries likewise (header comment).
+  static realtype ordered_wrms_norm(N_Vector x, N_Vector w) {
+    const double* xd = NV_DATA_P(x);
+    const double* wd = NV_DATA_P(w);
+    const sunindextype n = NV_LOCLENGTH_P(x), half = n / 2;
+    const auto add = [&](sunindextype a, sunindextype b, double acc) {
+      for (sunindextype i = a; i < b; ++i) {
+        const double p = xd[i] * wd[i];
+        acc += p * p;
+      }
+      return acc;
+    };
+    const double su = comm::ordered_sum([&](double acc) { return add(0, half, acc); });
+    const double s = comm::ordered_sum([&](double acc) { return add(half, n, comm::root() ? su : acc); });
+    return s <= 0 ? 0.0 : std::sqrt(s / static_cast<double>(NV_GLOBLENGTH_P(x)));
+  }
+#endif
+
   void release() {
     if (mem_) ERKStepFree(&mem_);
     if (y_) N_VDestroy(y_);
@@ -291,6 +391,11 @@ private:
   double rtol_, atol_, t_char_;
 
   System* sys_ = nullptr;
+  // Over MPI ranks: the owned points [begin_, begin_ + owned_), their [u, v] (ARKODE's vector),
+  // and the held displacements and accelerations the right-hand side evaluates on.
+  bool split_ = false;
+  size_t begin_ = 0, owned_ = 0;
+  std::vector<double> own_, work_u_, work_a_;
   SUNContext ctx_ = nullptr;
   N_Vector y_ = nullptr;
   void* mem_ = nullptr;

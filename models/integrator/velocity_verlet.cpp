@@ -12,6 +12,10 @@
 namespace pdlab {
 namespace {
 class VelocityVerlet final : public FixedStepIntegrator {
+public:
+  // Decomposed: each acceleration fills the ghosts of u from their owners (System::acceleration).
+  bool can_decompose() const override { return true; }
+
 protected:
   void start(double t0) override {
     System& S = system();

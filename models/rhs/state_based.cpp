@@ -47,6 +47,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <limits>
 #include <numbers>
 #include <string>
@@ -192,6 +193,7 @@ public:
     prepared_ = false;
     P_ = &ctx.points;
     B_ = &ctx.bonds;
+    fill_ = ctx.fill_ghosts;
     weighted_volumes(ctx);
     bond_constants(ctx);
     const Points& P = *P_;
@@ -205,7 +207,9 @@ public:
     theta_.assign(P.n, 0.0);
   }
 
-  Capabilities capabilities() const override { return {true, true, false}; }
+  // Over MPI ranks the ghosts' 1/m (set-up), tau (stable step) and X, Z (each evaluation, between
+  // the two passes) come from their owners.
+  Capabilities capabilities() const override { return {true, true, false, true}; }
 
   void precompute(const double* u) override { run(u, true, false, false, nullptr, nullptr, nullptr); }
   void acceleration(const double* u, double* a) const override { run(u, false, false, true, a, nullptr, nullptr); }
@@ -249,6 +253,8 @@ private:
   void prepare() const;
   size_t run(const double* u, bool dil, bool brk, bool force, double* a, const uint8_t* near_tip,
              bool* tip_break) const;
+  size_t passes(const double* u, bool dil, bool brk, bool force, double* a, const uint8_t* near_tip,
+                bool* tip_break) const;
 
   double nu_;
   bool strain_;
@@ -256,6 +262,8 @@ private:
   statek::Kernels<Real> kern_;
   const Points* P_ = nullptr;
   BondFamily* B_ = nullptr;
+  std::function<void(double*, size_t)> fill_;  // decomposed: the ghosts' values from their owners
+  mutable std::vector<double> ghost_buf_;
   // Per point: m, 1/m, k', N (kept up to date by the loops where rows lose bonds), theta, 1/rho.
   std::vector<double> m_, inv_m_, kp_, inv_rho_;
   mutable std::vector<double> N_, theta_;
@@ -284,6 +292,7 @@ void StateBased<Real>::weighted_volumes(const SetupContext& ctx) {
     inv_m_[i] = m_[i] > 0 ? 1.0 / m_[i] : 0.0;
     kp_[i] = bulk2d(P.E[i]);
   }
+  if (ctx.fill_ghosts) ctx.fill_ghosts(inv_m_.data(), 1);  // a ghost's family is its owner's
 }
 
 // Per pair (the bond rule's E_b, G0_b), the same constants for both directions.
@@ -296,11 +305,14 @@ void StateBased<Real>::bond_constants(const SetupContext& ctx) {
   const LpsMoments A = lps_moments(ctx.kernel);
   for (auto* v : {&kd_, &kmu_, &kb_, &mu_, &s0_, &thr_, &kmu_len_}) v->assign(nb, 0.0);
   const bool mid = ctx.rule.needs_midpoint();
-  for (size_t i = 0; i < P.n; ++i) {
-    const MaterialProps a{P.E[i], P.rho[i], P.G0[i]};
-    for (uint32_t k = B.offset[i]; k < B.offset[i + 1]; ++k) {
-      const uint32_t j = B.nbr[k];
-      if (j < i) continue;
+  // Each pair from its lower end, for both directions; a bond whose twin lies in a ghost's empty
+  // row (decomposed) is set alone, from the same lower end.
+  for (size_t r = 0; r < P.n; ++r) {
+    for (uint32_t k = B.offset[r]; k < B.offset[r + 1]; ++k) {
+      const uint32_t tw = B.twin[k];
+      if (B.nbr[k] < r && tw != BondFamily::kNoTwin) continue;
+      const size_t i = std::min<size_t>(r, B.nbr[k]), j = std::max<size_t>(r, B.nbr[k]);
+      const MaterialProps a{P.E[i], P.rho[i], P.G0[i]};
       const MaterialProps b{P.E[j], P.rho[j], P.G0[j]};
       const MaterialProps m = mid ? ctx.material.at(0.5 * (P.x[i] + P.x[j]), 0.5 * (P.y[i] + P.y[j])) : a;
       const BondProps bp = ctx.rule.combine(a, b, m);
@@ -308,7 +320,8 @@ void StateBased<Real>::bond_constants(const SetupContext& ctx) {
       const double calibrated = std::sqrt(bp.G0 / (d * (4 * mu * A.A1 + (2 * kpb - 4 * mu) * A.A2)));
       const double s0 = ctx.failure.critical_stretch({bp.E, bp.G0, B.len[k], d, calibrated});
       const double thr = B.breakable[k] ? B.len[k] * B.len[k] * s0 * (2 + s0) : std::numeric_limits<double>::infinity();
-      for (uint32_t kk : {k, B.twin[k]}) {
+      for (uint32_t kk : {k, tw}) {
+        if (kk == BondFamily::kNoTwin) continue;
         mu_[kk] = mu, s0_[kk] = s0, thr_[kk] = thr;
         kd_[kk] = om_[kk] * B.len[kk];
         kmu_[kk] = mu * kd_[kk];
@@ -370,6 +383,7 @@ void StateBased<Real>::stiffness_sum(std::vector<double>& out) const {
       if (!B.broken[k]) tau[i] += kd_[k];
     tau[i] *= 2 * inv_m_[i];
   }
+  if (fill_) fill_(tau.data(), 1);
   out.assign(n, 0.0);
   for (size_t i = 0; i < n; ++i)
     for (uint32_t k = B.offset[i]; k < B.offset[i + 1]; ++k) {
@@ -408,6 +422,7 @@ void StateBased<Real>::prepare() const {
   centre_ = 0;
   for (uint32_t i = 1; i < n; ++i)
     if (std::hypot(P.x[i] - mx, P.y[i] - my) < std::hypot(P.x[centre_] - mx, P.y[centre_] - my)) centre_ = i;
+  if (P.anchor != SIZE_MAX) centre_ = static_cast<uint32_t>(P.anchor);  // the whole plate's (model.hpp)
   for (auto* v : {&L_.ux, &L_.uy, &L_.im, &L_.X, &L_.Z}) v->assign(n + K, Real(0));
   for (uint32_t i = 0; i < n; ++i) L_.im[i] = static_cast<Real>(inv_m_[i]);
   statek::Rows<Real>& R = L_.R;
@@ -425,14 +440,30 @@ void StateBased<Real>::prepare() const {
   prepared_ = true;
 }
 
-// One evaluation's passes over the rows, each thread on its own contiguous range of work units
-// (of about equal cost, the same in both passes): the copy u - u_c in Real (u_c the displacement
-// of the point nearest the centroid: a common shift leaves every eta unchanged) and the
-// dilatation pass (with the break test where `brk`), then the force pass.
+// One evaluation. Over MPI ranks the force pass reads the ghosts' X and Z, which their owners'
+// dilatation pass computes: the dilatation pass, the exchange, then the force pass.
 template <class Real>
 size_t StateBased<Real>::run(const double* u, bool dil, bool brk, bool force, double* a, const uint8_t* near_tip,
                              bool* tip_break) const {
   prepare();
+  if (!fill_ || !dil) return passes(u, dil, brk, force, a, near_tip, tip_break);
+  const size_t count = passes(u, true, brk, false, nullptr, near_tip, tip_break);
+  const size_t n = P_->n;
+  ghost_buf_.resize(2 * n);
+  for (size_t i = 0; i < n; ++i) ghost_buf_[2 * i] = L_.X[i], ghost_buf_[2 * i + 1] = L_.Z[i];
+  fill_(ghost_buf_.data(), 2);
+  for (size_t i = 0; i < n; ++i) L_.X[i] = static_cast<Real>(ghost_buf_[2 * i]), L_.Z[i] = static_cast<Real>(ghost_buf_[2 * i + 1]);
+  if (force) passes(u, false, false, true, a, near_tip, nullptr);
+  return count;
+}
+
+// The passes over the rows, each thread on its own contiguous range of work units (of about equal
+// cost, the same in both passes): the copy u - u_c in Real (u_c the displacement of the point
+// nearest the centroid: a common shift leaves every eta unchanged) and the dilatation pass (with
+// the break test where `brk`), then the force pass.
+template <class Real>
+size_t StateBased<Real>::passes(const double* u, bool dil, bool brk, bool force, double* a, const uint8_t* near_tip,
+                                bool* tip_break) const {
   statek::Rows<Real>& R = L_.R;
   R.near_tip = near_tip;
   R.a = a;

@@ -1,4 +1,5 @@
-// test_mpi's helper: runs an experiment as `pdlab run -q --no-plots FILE -o OUT` does (under
+// test_mpi's helper: runs an experiment as `pdlab run -q --no-plots FILE -o OUT --set KEY=VALUE...`
+// does (under
 // mpirun or not) and writes OUT/broken.bin, the broken flag of every directed bond of the whole
 // plate in the one-process bond order. On each rank the ghosts' rows are empty, so its bonds are
 // its owned rows' in that order, and the ranks' owned rows follow each other in rank order.
@@ -14,11 +15,11 @@
 int main(int argc, char** argv) {
   using namespace pdlab;
   comm::start(&argc, &argv);
-  if (argc != 3) {
-    fmt::print(stderr, "usage: mpi_broken_flags FILE OUT\n");
+  if (argc < 3) {
+    fmt::print(stderr, "usage: mpi_broken_flags FILE OUT [KEY=VALUE ...]\n");
     return 2;
   }
-  const ExperimentConfig cfg = load_experiment(argv[1], {});
+  const ExperimentConfig cfg = load_experiment(argv[1], std::vector<std::string>(argv + 3, argv + argc));
   RunOptions opt;
   opt.out_dir = argv[2];
   opt.quiet = true;

@@ -3,7 +3,8 @@
 results of the plain one-process run: summary.json's numbers, history.csv, fields.h5's datasets
 and attributes, fields.xmf, and the broken flag of every bond (mpi_broken_flags).
 
-usage: identity.py PDLAB MPI_BROKEN_FLAGS MPIRUN EXPERIMENT WORKDIR
+usage: identity.py PDLAB MPI_BROKEN_FLAGS MPIRUN EXPERIMENT WORKDIR [--ranks 1,2,3,4] [KEY=VALUE ...]
+(KEY=VALUE: settings of the experiment, as pdlab run --set takes them, for every run)
 """
 import json
 import os
@@ -60,25 +61,31 @@ def compare(ref, other, ranks, flags=True):
 
 def main():
     pdlab, flags, mpirun, experiment, work = sys.argv[1:6]
+    rest = sys.argv[6:]
+    counts = (1, 2, 3, 4)
+    if rest[:1] == ["--ranks"]:
+        counts, rest = tuple(int(n) for n in rest[1].split(",")), rest[2:]
+    sets = [a for kv in rest for a in ("--set", kv)]
     shutil.rmtree(work, ignore_errors=True)
     os.makedirs(work)
     env_cmd = [mpirun, "--oversubscribe", "--allow-run-as-root", "-x", "OMP_NUM_THREADS=1"]
     ref = os.path.join(work, "plain")
-    run([pdlab, "run", "-q", "--no-plots", experiment, "-o", ref + "_pdlab"])
-    run([flags, experiment, ref])
+    run([pdlab, "run", "-q", "--no-plots", experiment, "-o", ref + "_pdlab"] + sets)
+    run([flags, experiment, ref] + rest)
     failures = compare(ref, ref + "_pdlab", 1, flags=False)  # the helper's run is pdlab run's
     broken = json.load(open(os.path.join(ref, "summary.json")))["broken_bonds"]
     if broken == 0:
         failures.append("no bond broke: the test would not check the broken flags across ranks")
-    for n in (1, 2, 3, 4):
+    for n in counts:
         d = os.path.join(work, f"np{n}")
-        run(env_cmd + ["-np", str(n), pdlab, "run", "-q", "--no-plots", experiment, "-o", d + "_pdlab"])
-        run(env_cmd + ["-np", str(n), flags, experiment, d])
+        run(env_cmd + ["-np", str(n), pdlab, "run", "-q", "--no-plots", experiment, "-o", d + "_pdlab"] + sets)
+        run(env_cmd + ["-np", str(n), flags, experiment, d] + rest)
         failures += [f"{n} ranks: {f}" for f in compare(ref, d, n)]
         failures += [f"{n} ranks (pdlab run): {f}" for f in compare(ref, d + "_pdlab", n, flags=False)]
     if failures:
         sys.exit("FAIL:\n  " + "\n  ".join(failures))
-    print(f"ok: 1-4 ranks bit for bit the plain run ({broken} bonds broken)")
+    print(f"ok: {', '.join(map(str, counts))} ranks bit for bit the plain run ({broken} bonds broken"
+          f"{', with ' + ' '.join(rest) if rest else ''})")
 
 
 if __name__ == "__main__":

@@ -52,6 +52,10 @@ void broadcast(double* data, size_t count, int from);
 void broadcast(uint8_t* data, size_t count, int from);
 void barrier();
 
+// Not collective: the address of the MPI_Comm every call above runs on, for a library that takes
+// one (SUNDIALS' parallel vector, models/integrator/arkode.cpp); nullptr where MPI is not started.
+const void* native();
+
 // Point-to-point transfers of one exchange (the halo): each send goes to its peer, each receive
 // comes from its peer, all at once (non-blocking), and the call returns when all are done. A
 // rank's sends to one peer and that peer's receives from it pair up in list order. Collective

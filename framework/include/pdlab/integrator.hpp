@@ -34,6 +34,10 @@ public:
   // restore_state after init() on a System whose state is already restored. Integrators that
   // cannot restart keep these defaults, and the driver refuses --checkpoint-interval / --resume.
   virtual bool can_checkpoint() const { return false; }
+  // Runs over MPI ranks (docs/scaling.md): an integrator that advances a decomposed System (its
+  // state holds the held points, ghosts included, and every global quantity is a reduction) says
+  // so; the driver refuses the others under mpirun.
+  virtual bool can_decompose() const { return false; }
   virtual void save_state(nlohmann::json& /*scalars*/, std::vector<double>& /*arrays*/) const {}
   virtual void restore_state(const nlohmann::json& /*scalars*/, const std::vector<double>& /*arrays*/) {}
 };

@@ -2,6 +2,7 @@
 // fill plain arrays, and the step loop never calls a plugin per bond.
 #pragma once
 #include <array>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -117,6 +118,13 @@ public:
     const MicromodulusKernel& kernel;
     const BondRule& rule;
     const BondFailure& failure;
+    // In a run over MPI ranks (docs/scaling.md): copies per-point values of the owned points to
+    // their ghosts on the other ranks, fill_ghosts(data, comps) with data[comps i + c] for every
+    // held point i (collective: every rank calls it at the same point of the same pass). Empty on
+    // one process. A model whose force pass reads values of its neighbours that a pass over their
+    // own bonds computed (state-based: 1/m, X, Z) fills the ghosts' with it, and says so in
+    // Capabilities::decomposes_precompute.
+    std::function<void(double*, size_t)> fill_ghosts;
   };
   virtual void setup(const SetupContext& ctx) = 0;
 
@@ -124,6 +132,7 @@ public:
     bool precompute = false;         // precompute(u) must run before every acceleration(u, a)
     bool fused_break_force = false;  // break_and_accelerate is one pass (else break, precompute, force)
     bool fused_verlet = false;       // verlet_step folds velocity Verlet's point updates in
+    bool decomposes_precompute = false;  // a precompute pass that fills its ghosts (SetupContext::fill_ghosts)
   };
   virtual Capabilities capabilities() const { return {}; }
 

@@ -132,6 +132,8 @@ public:
   size_t owned_end() const { return decomp ? decomp->owned_end : points.n; }
   // The ghosts' displacements (and the anchor's) in u from their owners' (all ranks at once).
   void exchange_halo(double* u);
+  // The ghosts' values of a per-point array (data[comps i + c]) from their owners'.
+  void exchange_points(double* data, size_t comps);
   // The loaded points of the whole plate (global indices, sorted); on one process loaded_points().
   const std::vector<uint32_t>& grid_loaded_points() const { return decomp ? grid_load_points_ : load_points_; }
   // Global sums over ranks of the owned points' counts: points, directed bonds, pre-cut bonds,
@@ -179,6 +181,7 @@ private:
   void mark_unbreakable();
   void build_loads();
   void setup_model();
+  RightHandSide::SetupContext model_context();
   void add_loads(double t, double* a);
   void record_breaks(double t, size_t nb, bool tip);
   // An evaluation that does not leave the strain energy of S.u() behind.
