@@ -30,6 +30,9 @@
 //   BM_sb_fused_double  with [model.state_based] precision = "double"
 //   BM_sb_energy      strain_energy_density() (double)
 //   BM_sb_whole_run   `pdlab run experiments/rousseau_single.toml --set model.rhs="state_based"`
+// In a build with MPI:
+//   BM_mpi_one_rank   the whole run plainly and under `mpirun -np 1`, back to back: the ratio of their
+//                     stepping rates (what the MPI layer costs a run on one rank)
 // `pdlab bench` runs this with --benchmark_repetitions (default 5) and this program then prints a
 // summary of the medians: rates per thread count, ratios against the plain loops, the framework's
 // share of a run, peak memory and bytes per bond.
@@ -323,10 +326,15 @@ struct ChildRun {
   double wall = 0, cpu = 0, maxrss = 0;
   nlohmann::json summary;
 };
-ChildRun run_child(int threads, const std::string& out, const std::vector<std::string>& sets) {
+// launcher: a command the run starts under (e.g. mpirun -np 1), empty for the plain process.
+ChildRun run_child(int threads, const std::string& out, const std::vector<std::string>& sets,
+                   const std::vector<std::string>& launcher = {}) {
   const std::string t = std::to_string(threads);
-  std::vector<std::string> args = {PDLAB_EXE, "run", kExperiment, "-o", out, "-t", t, "-q", "--no-plots",
-                                   "--set", "output.snapshots=[]"};
+  std::vector<std::string> args = launcher;
+  for (std::string a : {std::string(PDLAB_EXE), std::string("run"), std::string(kExperiment), std::string("-o"), out,
+                        std::string("-t"), t, std::string("-q"), std::string("--no-plots"), std::string("--set"),
+                        std::string("output.snapshots=[]")})
+    args.push_back(std::move(a));
   for (const auto& x : sets) args.push_back("--set"), args.push_back(x);
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
@@ -335,7 +343,7 @@ ChildRun run_child(int threads, const std::string& out, const std::vector<std::s
   const pid_t pid = fork();
   if (pid == 0) {
     if (FILE* null = std::freopen("/dev/null", "w", stdout)) (void)null;
-    execv(PDLAB_EXE, argv.data());
+    execvp(argv[0], argv.data());
     _exit(127);
   }
   int status = 0;
@@ -469,6 +477,39 @@ void BM_sb_whole_run(benchmark::State& st) {
   st.counters["bonds"] = bonds;
 }
 
+#ifdef PDLAB_MPIEXEC
+// The MPI build on one rank against the plain process: each iteration runs the paper's run
+// plainly and under `mpirun -np 1` (MPI started, every reduction of comm.hpp through MPI's
+// one-rank communicator), back to back so that both see the same machine load; the counter is
+// the ratio of their stepping rates (mpirun / plain), its median over the repetitions.
+void BM_mpi_one_rank(benchmark::State& st) {
+  const std::string out = "/tmp/pdlab_bench_mpi1_" + std::to_string(getpid());
+  std::vector<std::string> mpirun = {PDLAB_MPIEXEC, "-np", "1", "-x", "OMP_NUM_THREADS=1"};
+  if (geteuid() == 0) mpirun.insert(mpirun.begin() + 1, "--allow-run-as-root");
+  double ratio = 0, plain = 0, mpi = 0;
+  try {
+    for (auto _ : st) {
+      const ChildRun p = run_child(1, out, {});
+      const ChildRun m = run_child(1, out, {}, mpirun);
+      st.SetIterationTime(p.wall + m.wall);
+      const auto rate = [](const ChildRun& r) {
+        return r.summary["rhs_evaluations"].get<double>() * r.summary["directed_bonds"].get<double>() /
+               r.summary["wall_time_s"].get<double>();
+      };
+      if (m.summary["ranks"].get<int>() != 1) throw std::runtime_error("mpirun -np 1 did not run on one rank");
+      plain += rate(p), mpi += rate(m), ratio += rate(m) / rate(p);
+    }
+  } catch (const std::exception& e) {
+    st.SkipWithError(e.what());
+  }
+  std::filesystem::remove_all(out);
+  const double n = static_cast<double>(std::max<benchmark::IterationCount>(st.iterations(), 1));
+  st.counters["plain_bond_updates_per_s"] = plain / n;
+  st.counters["mpi_bond_updates_per_s"] = mpi / n;
+  st.counters["mpi_over_plain"] = ratio / n;
+}
+#endif
+
 // Keeps the median of each benchmark (name -> seconds per iteration, counters).
 class Collector : public benchmark::ConsoleReporter {
 public:
@@ -544,6 +585,10 @@ void print_summary(const Collector& c) {
       std::printf("ratio, %d thread%s: state-based / bond-based, each its velocity-Verlet pass(es) (break + force): %.3f\n",
                   t, t > 1 ? "s" : "", sb / bb);
   }
+  if (const Collector::Result* m = get("BM_mpi_one_rank", 1))
+    std::printf("MPI build on one rank (mpirun -np 1, 1 thread) / plain process: %.3f (%.3g against %.3g bond updates/s "
+                "over the stepping, the whole run)\n", m->counters.at("mpi_over_plain").value,
+                m->counters.at("mpi_bond_updates_per_s").value, m->counters.at("plain_bond_updates_per_s").value);
   for (int t : {1, 2}) {
     const Collector::Result* w = get("BM_sb_whole_run", t);
     if (!w) continue;
@@ -582,6 +627,9 @@ void print_summary(const Collector& c) {
 // (Linux counts the old address space at exec), so it runs before any plate is built here.
 BENCHMARK(BM_whole_run)->Arg(1)->Arg(2)->UseManualTime()->Iterations(1)->Unit(benchmark::kSecond);
 BENCHMARK(BM_sb_whole_run)->Arg(1)->Arg(2)->UseManualTime()->Iterations(1)->Unit(benchmark::kSecond);
+#ifdef PDLAB_MPIEXEC
+BENCHMARK(BM_mpi_one_rank)->Arg(1)->UseManualTime()->Iterations(1)->Unit(benchmark::kSecond);
+#endif
 BENCHMARK(BM_fused)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_sb_fused)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_sb_rhs)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
