@@ -400,6 +400,12 @@ PointUpdates point_update_share(int threads) {
   return {folded[folded.size() / 2], in_turn[in_turn.size() / 2]};
 }
 
+// After a benchmark's child runs: their output folder removed; the iterations to average over.
+double child_runs_done(const benchmark::State& st, const std::string& out) {
+  std::filesystem::remove_all(out);
+  return static_cast<double>(std::max<benchmark::IterationCount>(st.iterations(), 1));
+}
+
 // The whole run, repeated; each repetition also times the fused pass right after it (above).
 void BM_whole_run(benchmark::State& st) {
   const int threads = static_cast<int>(st.range(0));
@@ -435,8 +441,7 @@ void BM_whole_run(benchmark::State& st) {
   } catch (const std::exception& e) {
     st.SkipWithError(e.what());
   }
-  std::filesystem::remove_all(out);
-  const double n = static_cast<double>(std::max<benchmark::IterationCount>(st.iterations(), 1));
+  const double n = child_runs_done(st, out);
   st.counters["process_wall_s"] = wall / n;
   st.counters["process_cpu_s"] = cpu / n;
   st.counters["stepping_s"] = stepping / n;
@@ -467,8 +472,7 @@ void BM_sb_whole_run(benchmark::State& st) {
   } catch (const std::exception& e) {
     st.SkipWithError(e.what());
   }
-  std::filesystem::remove_all(out);
-  const double n = static_cast<double>(std::max<benchmark::IterationCount>(st.iterations(), 1));
+  const double n = child_runs_done(st, out);
   st.counters["process_wall_s"] = wall / n;
   st.counters["stepping_s"] = stepping / n;
   st.counters["setup_s"] = setup / n;
@@ -502,8 +506,7 @@ void BM_mpi_one_rank(benchmark::State& st) {
   } catch (const std::exception& e) {
     st.SkipWithError(e.what());
   }
-  std::filesystem::remove_all(out);
-  const double n = static_cast<double>(std::max<benchmark::IterationCount>(st.iterations(), 1));
+  const double n = child_runs_done(st, out);
   st.counters["plain_bond_updates_per_s"] = plain / n;
   st.counters["mpi_bond_updates_per_s"] = mpi / n;
   st.counters["mpi_over_plain"] = ratio / n;
