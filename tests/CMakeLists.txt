@@ -21,6 +21,7 @@ pdlab_test(test_cracks verification test_cracks.cpp)
 pdlab_test(test_loads verification test_loads.cpp)
 pdlab_test(test_state_based verification test_state_based.cpp)
 pdlab_test(test_registry registry test_registry.cpp)
+pdlab_test(test_comm mpi test_comm.cpp)
 
 
 # Plugins (docs/plugins.md). Test plugin libraries, built like a researcher's: modules

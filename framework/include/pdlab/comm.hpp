@@ -7,10 +7,16 @@
 // below then returns its argument (or does nothing) without touching MPI.
 //
 // Every call here is collective (all ranks call it, in the same order) unless it says otherwise.
+//
+// The ranks every call below works on are those of the current communicator: the world (every
+// rank mpirun started; the default), this rank's group (split_groups), or this rank alone. A
+// study under mpirun runs each variant on its group's communicator (docs/scaling.md, "Studies
+// across ranks"), and the System, the observers and the writers see that group as the whole run.
 #pragma once
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <string>
 #include <vector>
 
 namespace pdlab::comm {
@@ -22,11 +28,23 @@ void start(int* argc, char*** argv);
 void stop();
 // Ends every rank of the run with this exit code (MPI_Abort); std::exit where MPI is not started.
 [[noreturn]] void abort(int code);
-// Not collective: whether MPI runs, this rank, the number of ranks.
+// Not collective: whether MPI runs, this rank, the number of ranks (of the current communicator).
 bool launched();
 int rank();
 int size();
 inline bool root() { return rank() == 0; }
+
+// Not collective, no MPI: the group of rank `rank` when `ranks` ranks form `groups` groups of
+// consecutive ranks whose sizes differ by at most one, the first ranks % groups groups one rank
+// larger. 1 <= groups <= ranks.
+int group_of(int rank, int ranks, int groups);
+// Collective over the world: splits it into min(groups, world size) groups as group_of says,
+// makes this rank's group the current communicator and returns its index.
+int split_groups(int groups);
+// Not collective: which communicator the calls use from now on. `group` is the world's until
+// split_groups; `alone` is this rank by itself (size() 1, no MPI call is made).
+enum class Scope { world, group, alone };
+void use(Scope scope);
 
 double sum(double v);
 uint64_t sum(uint64_t v);
@@ -51,6 +69,11 @@ std::vector<uint64_t> gather_to_root(const std::vector<uint64_t>& mine);
 void broadcast(double* data, size_t count, int from);
 void broadcast(uint8_t* data, size_t count, int from);
 void barrier();
+// A barrier whose waiting ranks sleep between polls (1 ms) instead of holding a core: for ranks
+// that may wait long (those of a study's groups that finished first).
+void idle_barrier();
+// Every rank's `mine`, in rank order, on rank 0 (other ranks get an empty vector).
+std::vector<std::string> gather_to_root(const std::string& mine);
 
 // Point-to-point transfers of one exchange (the halo): each send goes to its peer, each receive
 // comes from its peer, all at once (non-blocking), and the call returns when all are done. A
