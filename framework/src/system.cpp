@@ -32,6 +32,25 @@ static std::unique_ptr<Base> make_plugin(const std::string& name, const ParamVal
   }
 }
 
+// Rows of the cell-centred grid (build_grid).
+static int grid_rows(const ExperimentConfig& cfg) {
+  return std::max(1, static_cast<int>(std::lround(cfg.geometry.width / cfg.discretization.dx)));
+}
+
+std::optional<InputError> decomposition_refusal(const ExperimentConfig& cfg, int ranks) {
+  if (cfg.time.integrator != "velocity_verlet")
+    return InputError(cfg.file, 0, "time.integrator",
+                      fmt::format("expected velocity_verlet in a run over {} MPI ranks ('{}' runs on one process only)", ranks,
+                                  cfg.time.integrator));
+  if (make_plugin<RightHandSide>(cfg.model.rhs, cfg.model.rhs_params, cfg.file)->capabilities().precompute)
+    return InputError(cfg.file, 0, "model.rhs",  // its pass would need a second exchange
+                      fmt::format("expected a model without a precompute pass in a run over MPI ranks ('{}' has one)", cfg.model.rhs));
+  if (const int rows = grid_rows(cfg); ranks > rows)
+    return InputError(cfg.file, 0, "discretization.dx",
+                      fmt::format("expected at least one grid row per MPI rank: {} ranks, {} rows", ranks, rows));
+  return std::nullopt;
+}
+
 static double point_segment_distance(double px, double py, double ax, double ay, double bx, double by) {
   const double vx = bx - ax, vy = by - ay;
   const double l2 = vx * vx + vy * vy;
@@ -74,7 +93,7 @@ void System::build_grid() {
   P.dx = dx;
   P.thickness = g.thickness;
   P.nx = std::max(1, static_cast<int>(std::lround(g.length / dx)));
-  P.ny = std::max(1, static_cast<int>(std::lround(g.width / dx)));
+  P.ny = grid_rows(cfg_);
   P.n = static_cast<size_t>(P.nx) * P.ny;
   P.x.resize(P.n), P.y.resize(P.n), P.vol.assign(P.n, dx * dx * g.thickness);
   P.rho.resize(P.n), P.E.resize(P.n), P.G0.resize(P.n);
@@ -199,9 +218,6 @@ void System::setup_model() {
   rule = make_plugin<BondRule>(cfg_.model.bond, cfg_.model.bond_params, cfg_.file);
   failure = make_plugin<BondFailure>(cfg_.model.failure, cfg_.model.failure_params, cfg_.file);
   rhs_model = make_plugin<RightHandSide>(cfg_.model.rhs, cfg_.model.rhs_params, cfg_.file);
-  if (decomp && rhs_model->capabilities().precompute)  // its pass would need a second exchange
-    throw InputError(cfg_.file, 0, "model.rhs",
-                     fmt::format("expected a model without a precompute pass in a run over MPI ranks ('{}' has one)", cfg_.model.rhs));
   rhs_model->setup({points, bonds, horizon, *material, *kernel, *rule, *failure});
 }
 

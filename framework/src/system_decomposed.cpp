@@ -22,13 +22,7 @@ namespace pdlab {
 void System::decompose() {
   if (comm::size() < 2) return;
   const int ranks = comm::size();
-  if (cfg_.time.integrator != "velocity_verlet")
-    throw InputError(cfg_.file, 0, "time.integrator",
-                     fmt::format("expected velocity_verlet in a run over {} MPI ranks ('{}' runs on one process only)", ranks,
-                                 cfg_.time.integrator));
-  if (ranks > points.ny)
-    throw InputError(cfg_.file, 0, "discretization.dx",
-                     fmt::format("expected at least one grid row per MPI rank: {} ranks, {} rows", ranks, points.ny));
+  if (auto refused = decomposition_refusal(cfg_, ranks)) throw *refused;
   const double radius = search_radius(horizon, points.dx, cfg_.discretization.partial_volume);
   const int halo = static_cast<int>(std::floor(radius / points.dx));  // rows of points within the radius
   grid_ = std::move(points);

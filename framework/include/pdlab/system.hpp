@@ -12,6 +12,7 @@
 
 #include "pdlab/config.hpp"
 #include "pdlab/decomposition.hpp"
+#include "pdlab/error.hpp"
 #include "pdlab/material.hpp"
 #include "pdlab/model.hpp"
 #include "pdlab/plugins.hpp"
@@ -26,6 +27,12 @@ struct LoadSlot {
   uint8_t prescribed = 0;        // Load::prescribed(): bit c, component c follows the load's motion
   std::vector<double> reaction;  // motion loads
 };
+
+// Why `cfg` cannot run decomposed over `ranks` (two or more) MPI ranks, as System's constructor
+// refuses it there: an integrator other than velocity_verlet, a model with a precompute pass
+// (state_based: its pass would need a second exchange per evaluation), fewer grid rows than
+// ranks. nullopt where it can.
+std::optional<InputError> decomposition_refusal(const ExperimentConfig& cfg, int ranks);
 
 class System {
 public:
