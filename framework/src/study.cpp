@@ -1,5 +1,7 @@
 // Studies and sweeps (study.hpp): each variant runs as its own `pdlab run` process, so a crash
-// or an unstable variant cannot take the others down, and -j N runs N at once.
+// or an unstable variant cannot take the others down, and -j N runs N at once. Under mpirun the
+// world's ranks form groups, and each group runs its variants in process, decomposed over its
+// ranks (docs/scaling.md, "Studies across ranks").
 #include "pdlab/study.hpp"
 
 #include <dlfcn.h>
@@ -19,10 +21,13 @@
 #include <nlohmann/json.hpp>
 #include <toml++/toml.h>
 
+#include "pdlab/comm.hpp"
 #include "pdlab/config.hpp"
 #include "pdlab/error.hpp"
 #include "pdlab/output.hpp"
 #include "pdlab/plugin_loader.hpp"
+#include "pdlab/simulation.hpp"
+#include "pdlab/system.hpp"
 #include "pdlab/toml_reader.hpp"
 
 namespace fs = std::filesystem;
@@ -203,9 +208,10 @@ bool up_to_date(const fs::path& dir, const std::string& key, nlohmann::json& sum
 }
 
 // One `pdlab run` of variant k in its own process (or opt.in_process), its output in
-// OUT/<variant>.log.
+// OUT/<variant>.log. Under mpirun, the ranks of the current communicator (comm.hpp) run it in
+// opt.in_process together, `where` says which they are, and their rank 0 keeps the record.
 void run_variant(const StudySpec& s, const StudyRunOptions& opt, size_t k, const std::string& key, int threads,
-                 VariantResult& row, std::mutex& print_mutex) {
+                 VariantResult& row, std::mutex& print_mutex, const std::string& where = "") {
   const auto& v = s.variants[k];
   const fs::path dir = fs::path(opt.out_dir) / v.name;
   const std::string log = (fs::path(opt.out_dir) / (v.name + ".log")).string();
@@ -213,9 +219,9 @@ void run_variant(const StudySpec& s, const StudyRunOptions& opt, size_t k, const
                     fmt::format(" -t {}", threads) + (opt.plots ? "" : " --no-plots");
   for (const auto& o : v.overrides) cmd += " --set " + shell_quote(o);
   cmd += " > " + shell_quote(log) + " 2>&1";
-  if (!opt.quiet) {
+  if (!opt.quiet && comm::root()) {
     std::lock_guard<std::mutex> g(print_mutex);
-    fmt::print("pdlab study {}: running {} ({}/{})\n", s.name, v.name, k + 1, s.variants.size());
+    fmt::print("pdlab study {}: running {} ({}/{}){}\n", s.name, v.name, k + 1, s.variants.size(), where);
     std::fflush(stdout);
   }
   const auto t0 = std::chrono::steady_clock::now();
@@ -226,6 +232,7 @@ void run_variant(const StudySpec& s, const StudyRunOptions& opt, size_t k, const
     row.code = WIFEXITED(rc) ? WEXITSTATUS(rc) : 1;
   }
   row.wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (!comm::root()) return;
   try {
     std::ifstream js(dir / "summary.json");
     row.summary = nlohmann::json::parse(js);
@@ -239,6 +246,7 @@ void run_variant(const StudySpec& s, const StudyRunOptions& opt, size_t k, const
   if (!opt.quiet)
     fmt::print("pdlab study {}: {} {} in {:.1f} s{}\n", s.name, v.name, row.status, row.wall,
                row.code ? fmt::format(" (exit {}; see {}.log)", row.code, v.name) : "");
+  std::fflush(stdout);
 }
 
 // Every variant, opt.jobs at a time, each with its share of the cores; up-to-date ones skipped.
@@ -333,11 +341,98 @@ int write_index(const StudySpec& s, const StudyRunOptions& opt, const std::vecto
   return worst;
 }
 
+// --- Under mpirun (docs/scaling.md, "Studies across ranks") ---
+
+// " on ranks a-b", " on rank a": the world ranks of the current group, whose first is `first`.
+std::string ranks_text(int first, int count) {
+  return count == 1 ? fmt::format(" on rank {}", first) : fmt::format(" on ranks {}-{}", first, first + count - 1);
+}
+
+// Variant k on the current group: skipped where up to date (its rank 0 decides, for all), on
+// every rank of the group where it can be decomposed over them, else on the group's first
+// rank alone while the others wait.
+void run_in_group(const StudySpec& s, const StudyRunOptions& opt, size_t k, const std::string& code, int first,
+                  VariantResult& row) {
+  const auto& v = s.variants[k];
+  const std::string key = variant_key(s, v, code);
+  uint8_t skip = comm::root() && !opt.force && up_to_date(fs::path(opt.out_dir) / v.name, key, row.summary);
+  comm::broadcast(&skip, 1, 0);
+  std::mutex print_mutex;
+  if (skip) {
+    row.status = "completed", row.skipped = true;
+    if (!opt.quiet && comm::root()) fmt::print("pdlab study {}: {} is up to date (--force reruns it)\n", s.name, v.name);
+    return;
+  }
+  const int ranks = comm::size();
+  const auto refused = ranks > 1 ? decomposition_refusal(load_experiment(s.base, v.overrides), ranks) : std::nullopt;
+  if (!refused) return run_variant(s, opt, k, key, 0, row, print_mutex, ranks_text(first, ranks));
+  if (comm::root()) {
+    comm::use(comm::Scope::alone);
+    run_variant(s, opt, k, key, 0, row, print_mutex,
+                fmt::format("{} alone of its group of {} ({}: {})", ranks_text(first, 1), ranks, refused->key(), refused->message()));
+    comm::use(comm::Scope::group);
+  }
+  comm::idle_barrier();
+  row.code = comm::max(comm::root() ? row.code : 0);  // exit codes are not negative
+}
+
+// A group rank 0's records of its variants, as text for world rank 0.
+std::string rows_text(const std::vector<VariantResult>& rows, const std::vector<size_t>& mine) {
+  nlohmann::json j = nlohmann::json::array();
+  for (size_t k : mine) {
+    const VariantResult& r = rows[k];
+    j.push_back({{"k", k}, {"status", r.status}, {"code", r.code}, {"skipped", r.skipped}, {"wall", r.wall}, {"summary", r.summary}});
+  }
+  return j.dump();
+}
+
+// Every group's records on world rank 0 (the others' stay as they are).
+void gather_rows(std::vector<VariantResult>& rows, const std::string& mine) {
+  for (const std::string& text : comm::gather_to_root(mine)) {
+    if (text.empty()) continue;
+    for (const auto& r : nlohmann::json::parse(text)) {
+      VariantResult& row = rows.at(r.at("k").get<size_t>());
+      row.status = r.at("status").get<std::string>(), row.code = r.at("code").get<int>();
+      row.skipped = r.at("skipped").get<bool>(), row.wall = r.at("wall").get<double>(), row.summary = r.at("summary");
+    }
+  }
+}
+
+// The study on the world's ranks in groups: group g of G runs variants g, g + G, ... in order
+// (a group stops starting variants once one was interrupted); then world rank 0 writes the
+// index. Every rank returns the worst exit code.
+int run_in_groups(const StudySpec& s, const StudyRunOptions& opt, const std::string& code) {
+  if (!opt.in_process) throw std::logic_error("a study under mpirun runs its variants in process (StudyRunOptions::in_process)");
+  const size_t n = s.variants.size();
+  const int world_rank = comm::rank(), groups = static_cast<int>(std::min<size_t>(static_cast<size_t>(comm::size()), n));
+  if (comm::root()) fs::create_directories(opt.out_dir);
+  comm::barrier();
+  const int g = comm::split_groups(groups);
+  const int first = world_rank - comm::rank();  // the group's ranks are consecutive
+  std::vector<VariantResult> rows(n);
+  std::vector<size_t> mine;
+  for (size_t k = static_cast<size_t>(g); k < n; k += static_cast<size_t>(groups)) {
+    if (!mine.empty() && rows[mine.back()].code == kExitInterrupted) {
+      rows[k].status = "interrupted", rows[k].code = kExitInterrupted;  // not started
+    } else {
+      run_in_group(s, opt, k, code, first, rows[k]);
+    }
+    mine.push_back(k);
+  }
+  const bool keeper = comm::root();
+  comm::use(comm::Scope::world);
+  comm::idle_barrier();
+  gather_rows(rows, keeper ? rows_text(rows, mine) : std::string());
+  const int worst = comm::root() ? write_index(s, opt, rows) : 0;
+  return comm::max(worst);
+}
+
 }  // namespace
 
 int run_study(const StudySpec& s, const StudyRunOptions& opt) {
-  fs::create_directories(opt.out_dir);
   const std::string code = study_code(opt);
+  if (comm::size() > 1) return run_in_groups(s, opt, code);
+  fs::create_directories(opt.out_dir);
   return write_index(s, opt, run_variants(s, opt, code));
 }
 

@@ -1,5 +1,6 @@
 // pdlab run: an experiment file (or --resume DIR), or a study file's variants; then the run's
 // summary lines, then its pictures (tools/plot_fields.py, tools/plot_study.py).
+#include <cstdio>
 #include <memory>
 
 #include <fmt/core.h>
@@ -30,7 +31,51 @@ std::string resolve_out_dir(const ExperimentConfig& cfg, const std::string& cli_
   return (fs::path("out") / cfg.experiment.name).string();
 }
 
+void print_summary(std::FILE* to, const ExperimentConfig& cfg, const nlohmann::json& s, const std::string& out_dir);
+
+// What `pdlab run` prints after a run that did not complete: one line on stderr.
+void print_failure(std::FILE* to, const nlohmann::json& s) {
+  fmt::print(to, "pdlab: {}: {}\n", s.value("status", std::string("failed")), s.value("message", std::string()));
+}
+
+// A study's variant under mpirun, on the ranks of the current group (comm.hpp), as
+// `pdlab run BASE -q -o DIR --set ...` runs it there; what that prints goes to the log (from
+// the group's rank 0). Bad input and a failure on one rank alone are recorded as that run's exit
+// codes; a failure of one rank of several would leave the others waiting: main ends every rank.
+int run_variant_here(const std::string& base, const std::vector<std::string>& overrides, const std::string& dir,
+                     const std::string& log, bool plots) {
+  std::FILE* lf = comm::root() ? std::fopen(log.c_str(), "w") : nullptr;
+  std::FILE* to = lf ? lf : stderr;
+  int code = kExitOk;
+  try {
+    const ExperimentConfig cfg = load_experiment(base, overrides);
+    RunOptions opt;
+    opt.out_dir = dir;
+    opt.quiet = true;
+    const RunResult r = run_experiment(cfg, opt);
+    code = r.exit_code;
+    if (lf && code != kExitOk) print_failure(lf, r.summary);
+    if (lf && code == kExitOk) print_summary(lf, cfg, r.summary, dir);
+    if (lf) std::fflush(lf);
+    if (lf && code == kExitOk && plots && cfg.output.plots && fs::exists(fs::path(dir) / "fields.h5"))
+      draw_pictures("plot_fields.py", dir, true, log);
+  } catch (const InputError& e) {
+    if (lf) fmt::print(lf, "pdlab: error: {}\n", e.what());
+    code = kExitInput;
+  } catch (const std::exception& e) {
+    if (comm::size() > 1) throw;
+    fmt::print(to, "pdlab: error: {}\n", e.what());
+    code = kExitFailure;
+  }
+  if (lf) std::fclose(lf);
+  return code;
+}
+
 int run_study_file(const RunArgs& a) {
+  if (comm::size() > 1 && a.jobs > 1) {
+    if (comm::root()) fmt::print(stderr, "pdlab: error: run: -j {}: expected no -j under mpirun (each group of ranks runs one variant at a time; docs/scaling.md)\n", a.jobs);
+    return kExitInput;
+  }
   const StudySpec st = load_study(a.file, a.sets);
   StudyRunOptions so;
   so.out_dir = a.out_dir.empty() ? (fs::path("out") / st.name).string() : a.out_dir;
@@ -39,29 +84,33 @@ int run_study_file(const RunArgs& a) {
   so.force = a.force;
   so.quiet = a.quiet;
   so.plots = !a.no_plots;
+  if (comm::size() > 1)
+    so.in_process = [plots = so.plots](const std::string& base, const std::vector<std::string>& ov, const std::string& dir,
+                                       const std::string& log, int) { return run_variant_here(base, ov, dir, log, plots); };
   const int rc = run_study(st, so);
+  if (!comm::root()) return rc;  // under mpirun, world rank 0 reports and draws
   if (!a.quiet) fmt::print("{}: {} variants, index in {}/sweep.json and sweep.csv\n", st.name, st.variants.size(), so.out_dir);
   const int plots = a.no_plots ? kExitOk : draw_pictures("plot_study.py", so.out_dir, a.quiet);
   return rc != kExitOk ? rc : plots;
 }
 
-void print_summary(const ExperimentConfig& cfg, const nlohmann::json& s, const std::string& out_dir) {
+void print_summary(std::FILE* to, const ExperimentConfig& cfg, const nlohmann::json& s, const std::string& out_dir) {
   auto us = [](const nlohmann::json& v) {
     return v.is_null() ? std::string("not reached") : fmt::format("{:.2f} us", v.get<double>() * 1e6);
   };
-  fmt::print("{}: {} points, {} bonds, {} steps of {:.4g} s (stable estimate {:.4g} s)\n", cfg.experiment.name,
+  fmt::print(to, "{}: {} points, {} bonds, {} steps of {:.4g} s (stable estimate {:.4g} s)\n", cfg.experiment.name,
              s["points"].get<size_t>(), s["bonds"].get<size_t>(), s["steps"].get<long>(), s["dt"].get<double>(),
              s["stable_dt"].get<double>());
-  for (const auto& [name, p] : s["probes"].items()) fmt::print("  probe {:<14} arrival    {}\n", name, us(p["arrival_time"]));
+  for (const auto& [name, p] : s["probes"].items()) fmt::print(to, "  probe {:<14} arrival    {}\n", name, us(p["arrival_time"]));
   if (!cfg.cracks.empty()) {
-    fmt::print("  crack initiation        {}\n", us(s["crack"]["initiation_time"]));
+    fmt::print(to, "  crack initiation        {}\n", us(s["crack"]["initiation_time"]));
     if (!s["crack"]["length"].is_null())
-      fmt::print("  crack length at end     {:.2f} mm, max speed {:.0f} m/s\n", s["crack"]["length"].get<double>() * 1e3,
+      fmt::print(to, "  crack length at end     {:.2f} mm, max speed {:.0f} m/s\n", s["crack"]["length"].get<double>() * 1e3,
                  s["crack"]["max_speed"].get<double>());
   }
-  fmt::print("  wall time {:.2f} s on {} threads, {:.3g} bond updates/s\n", s["wall_time_s"].get<double>(),
+  fmt::print(to, "  wall time {:.2f} s on {} threads, {:.3g} bond updates/s\n", s["wall_time_s"].get<double>(),
              s["threads"].get<int>(), s["bond_updates_per_s"].get<double>());
-  fmt::print("  output: {}\n", out_dir);
+  fmt::print(to, "  output: {}\n", out_dir);
 }
 
 int run_experiment_file(const RunArgs& a) {
@@ -78,10 +127,10 @@ int run_experiment_file(const RunArgs& a) {
   const auto& s = r.summary;
   if (!comm::root()) return r.exit_code;  // an MPI run reports from rank 0
   if (r.exit_code != kExitOk) {
-    fmt::print(stderr, "pdlab: {}: {}\n", s.value("status", std::string("failed")), s.value("message", std::string()));
+    print_failure(stderr, s);
     return r.exit_code;
   }
-  print_summary(cfg, s, opt.out_dir);
+  print_summary(stdout, cfg, s, opt.out_dir);
   if (!cfg.output.plots || a.no_plots || !fs::exists(fs::path(opt.out_dir) / "fields.h5")) return kExitOk;
   return draw_pictures("plot_fields.py", opt.out_dir, a.quiet);
 }
@@ -98,10 +147,6 @@ int run_command(const RunArgs& a) {
   }
   if (a.threads > 0) omp_set_num_threads(a.threads);
   if (a.resume_dir.empty() && is_study_file(a.file)) {
-    if (comm::size() > 1) {
-      if (comm::root()) fmt::print(stderr, "pdlab: error: run: a study file runs on one process (not yet under mpirun)\n");
-      return kExitInput;
-    }
     return run_study_file(a);
   }
   return run_experiment_file(a);

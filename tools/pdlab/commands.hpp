@@ -60,7 +60,7 @@ std::vector<std::string> driver_argv(const DriverArgs& a);
 int run_script(const std::string& script, const std::vector<std::string>& args);
 // Draw the pictures of a finished run or study with DATA/tools/<script> (plot_fields.py,
 // plot_study.py). A missing script: an error naming it and exit 1 (the data files are intact);
-// a script that fails: a warning, exit 0.
-int draw_pictures(const std::string& script, const std::string& out_dir, bool quiet);
+// a script that fails: a warning, exit 0. A `log` file gets the script's output (appended).
+int draw_pictures(const std::string& script, const std::string& out_dir, bool quiet, const std::string& log = "");
 
 }  // namespace pdlab::cli

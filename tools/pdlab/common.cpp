@@ -64,12 +64,13 @@ int run_script(const std::string& script, const std::vector<std::string>& args) 
   return rc != -1 && WIFEXITED(rc) ? WEXITSTATUS(rc) : kExitFailure;
 }
 
-int draw_pictures(const std::string& script, const std::string& out_dir, bool quiet) {
+int draw_pictures(const std::string& script, const std::string& out_dir, bool quiet, const std::string& log) {
   fs::path path;
   if (!find_script(script, path, fmt::format("; no pictures drawn, the data files in {} are intact", out_dir).c_str()))
     return kExitFailure;
   std::string cmd = shell_quote(python()) + " " + shell_quote(path.string()) + " " + shell_quote(out_dir);
   if (quiet) cmd += " --quiet";
+  if (!log.empty()) cmd += " >> " + shell_quote(log) + " 2>&1";
   std::fflush(stdout);
   if (std::system(cmd.c_str()) != 0)
     fmt::print(stderr, "pdlab: warning: plotting failed ({}); the data files are intact\n", cmd);

@@ -38,6 +38,8 @@ struct StudyRunOptions {
   // When set, runs one variant in this process instead of a `pdlab run` process: the base file,
   // the variant's overrides, its folder, its log file and its threads; returns the exit code and
   // leaves the folder as `pdlab run -o DIR` would. Called from up to `jobs` threads at once.
+  // Required under mpirun, where every rank of the current communicator (comm.hpp: the
+  // variant's group, or its first rank alone) calls it together, with threads 0 (keep the rank's).
   std::function<int(const std::string& base, const std::vector<std::string>& overrides, const std::string& dir,
                     const std::string& log, int threads)>
       in_process;
@@ -45,7 +47,9 @@ struct StudyRunOptions {
   // plugins that are not files): part of every variant's up-to-date key.
   std::string code_extra;
 };
-// Returns the worst exit code of the variants (0 when all completed).
+// Returns the worst exit code of the variants (0 when all completed). Under mpirun (comm::size()
+// > 1): collective over the world; the variants go to groups of ranks (docs/scaling.md,
+// "Studies across ranks"), world rank 0 writes the index, and every rank returns the worst code.
 int run_study(const StudySpec& s, const StudyRunOptions& opt);
 // A fingerprint of the files' bytes (FNV-1a, 64 bit, as 16 hex digits), in order. A study's
 // "up to date" takes that of the pdlab binary, libpdlab and the loaded plugins: a rebuilt code
