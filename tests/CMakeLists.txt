@@ -122,6 +122,12 @@ if(PDLAB_MPI AND MPIEXEC_EXECUTABLE AND NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
                    $<TARGET_FILE:mpi_broken_flags> ${MPIEXEC_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/data/mpi_plate.toml
                    ${CMAKE_CURRENT_BINARY_DIR}/mpi_identity)
   set_tests_properties(test_mpi PROPERTIES LABELS mpi TIMEOUT 300 ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
+  # A study file under mpirun -np 2, 4, 5: whole variants on groups of ranks, each variant's
+  # results and the index those of the plain one-process study.
+  add_test(NAME test_mpi_study
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/mpi/study.py $<TARGET_FILE:pdlab> ${MPIEXEC_EXECUTABLE}
+                   ${CMAKE_CURRENT_SOURCE_DIR}/data/mpi_study.toml ${CMAKE_CURRENT_BINARY_DIR}/mpi_study)
+  set_tests_properties(test_mpi_study PROPERTIES LABELS mpi TIMEOUT 300 ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
 endif()
 
 # The Python package (python/, docs/python.md): pytest under Debian's interpreter, one ctest test
