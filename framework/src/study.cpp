@@ -364,7 +364,12 @@ void run_in_group(const StudySpec& s, const StudyRunOptions& opt, size_t k, cons
     return;
   }
   const int ranks = comm::size();
-  const auto refused = ranks > 1 ? decomposition_refusal(load_experiment(s.base, v.overrides), ranks) : std::nullopt;
+  std::optional<InputError> refused;
+  try {
+    if (ranks > 1) refused = decomposition_refusal(load_experiment(s.base, v.overrides), ranks);
+  } catch (const InputError&) {
+    // A plugin's refusal of its parameters: the run meets it too, and records the variant failed.
+  }
   if (!refused) return run_variant(s, opt, k, key, 0, row, print_mutex, ranks_text(first, ranks));
   if (comm::root()) {
     comm::use(comm::Scope::alone);

@@ -47,6 +47,7 @@ int dispatch(const cli::Command& c, const std::vector<std::string>& plugin_files
     if (comm::root()) fmt::print(stderr, "pdlab: error: {}\n", e.what());
     return kExitInput;
   } catch (const std::exception& e) {
+    comm::use(comm::Scope::world);  // a study under mpirun may have left this rank in its group
     if (comm::size() == 1) {
       fmt::print(stderr, "pdlab: error: {}\n", e.what());
       return kExitFailure;
