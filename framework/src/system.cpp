@@ -32,6 +32,27 @@ static std::unique_ptr<Base> make_plugin(const std::string& name, const ParamVal
   }
 }
 
+// Rows of the cell-centred grid (build_grid).
+static int grid_rows(const ExperimentConfig& cfg) {
+  return std::max(1, static_cast<int>(std::lround(cfg.geometry.width / cfg.discretization.dx)));
+}
+
+std::optional<InputError> decomposition_refusal(const ExperimentConfig& cfg, int ranks) {
+  if (!make_plugin<Integrator>(cfg.time.integrator, cfg.time.params, cfg.file)->can_decompose())
+    return InputError(cfg.file, 0, "time.integrator",
+                      fmt::format("expected an integrator that runs over MPI ranks (velocity_verlet, arkode) in a run over {} "
+                                  "ranks ('{}' runs on one process only)", ranks, cfg.time.integrator));
+  const RightHandSide::Capabilities caps = make_plugin<RightHandSide>(cfg.model.rhs, cfg.model.rhs_params, cfg.file)->capabilities();
+  if (caps.precompute && !caps.decomposes_precompute)  // its pass would read stale ghosts
+    return InputError(cfg.file, 0, "model.rhs",
+                      fmt::format("expected a model that runs over MPI ranks ('{}' has a precompute pass that does not fill "
+                                  "its ghosts: RightHandSide::SetupContext::fill_ghosts)", cfg.model.rhs));
+  if (const int rows = grid_rows(cfg); ranks > rows)
+    return InputError(cfg.file, 0, "discretization.dx",
+                      fmt::format("expected at least one grid row per MPI rank: {} ranks, {} rows", ranks, rows));
+  return std::nullopt;
+}
+
 static double point_segment_distance(double px, double py, double ax, double ay, double bx, double by) {
   const double vx = bx - ax, vy = by - ay;
   const double l2 = vx * vx + vy * vy;
@@ -74,7 +95,7 @@ void System::build_grid() {
   P.dx = dx;
   P.thickness = g.thickness;
   P.nx = std::max(1, static_cast<int>(std::lround(g.length / dx)));
-  P.ny = std::max(1, static_cast<int>(std::lround(g.width / dx)));
+  P.ny = grid_rows(cfg_);
   P.n = static_cast<size_t>(P.nx) * P.ny;
   P.x.resize(P.n), P.y.resize(P.n), P.vol.assign(P.n, dx * dx * g.thickness);
   P.rho.resize(P.n), P.E.resize(P.n), P.G0.resize(P.n);
@@ -199,11 +220,6 @@ void System::setup_model() {
   rule = make_plugin<BondRule>(cfg_.model.bond, cfg_.model.bond_params, cfg_.file);
   failure = make_plugin<BondFailure>(cfg_.model.failure, cfg_.model.failure_params, cfg_.file);
   rhs_model = make_plugin<RightHandSide>(cfg_.model.rhs, cfg_.model.rhs_params, cfg_.file);
-  const RightHandSide::Capabilities caps = rhs_model->capabilities();
-  if (decomp && caps.precompute && !caps.decomposes_precompute)  // its pass would read stale ghosts
-    throw InputError(cfg_.file, 0, "model.rhs",
-                     fmt::format("expected a model that runs over MPI ranks ('{}' has a precompute pass that does not fill "
-                                 "its ghosts: RightHandSide::SetupContext::fill_ghosts)", cfg_.model.rhs));
   rhs_model->setup(model_context());
 }
 
