@@ -11,9 +11,14 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <regex>
+#include <set>
 #include <sstream>
+#include <tuple>
 
 #include <fmt/core.h>
+
+#include "pdlab/comm.hpp"
 
 namespace fs = std::filesystem;
 
@@ -55,16 +60,44 @@ struct Reader {
   }
 };
 
-std::vector<fs::path> checkpoint_files(const std::string& out_dir) {
-  std::vector<fs::path> files;
+// A file of DIR/checkpoints: step_<12 digits>.ckpt (one process) or
+// step_<12 digits>.rank<r>-of-<P>.ckpt (rank r of P).
+struct CkptFile {
+  long step = 0;
+  int rank = 0, ranks = 1;
+  fs::path path;
+};
+
+std::optional<CkptFile> parse_name(const fs::path& p) {
+  static const std::regex name(R"(step_(\d{12})(?:\.rank(\d+)-of-(\d+))?\.ckpt)");
+  std::smatch m;
+  const std::string f = p.filename().string();
+  if (!std::regex_match(f, m, name)) return std::nullopt;
+  CkptFile c{std::stol(m[1].str()), 0, 1, p};
+  if (m[2].matched) c.rank = std::stoi(m[2].str()), c.ranks = std::stoi(m[3].str());
+  if (c.ranks < 2 && m[2].matched) return std::nullopt;  // a run on one process writes plain names
+  return c;
+}
+
+// Every checkpoint file in DIR/checkpoints, oldest step first (then by rank count and rank).
+std::vector<CkptFile> all_checkpoint_files(const std::string& out_dir) {
+  std::vector<CkptFile> files;
   const fs::path dir = fs::path(out_dir) / kCheckpointDir;
   std::error_code ec;
   if (!fs::is_directory(dir, ec)) return files;
-  for (const auto& e : fs::directory_iterator(dir, ec)) {
-    const std::string f = e.path().filename().string();
-    if (f.starts_with("step_") && e.path().extension() == ".ckpt") files.push_back(e.path());
-  }
-  std::sort(files.begin(), files.end());  // zero-padded step numbers: oldest first
+  for (const auto& e : fs::directory_iterator(dir, ec))
+    if (auto c = parse_name(e.path())) files.push_back(std::move(*c));
+  std::sort(files.begin(), files.end(), [](const CkptFile& a, const CkptFile& b) {
+    return std::tie(a.step, a.ranks, a.rank) < std::tie(b.step, b.ranks, b.rank);
+  });
+  return files;
+}
+
+// The files of rank `rank` of a run over `ranks` ranks (1: a one-process run's), oldest first.
+std::vector<fs::path> checkpoint_files(const std::string& out_dir, int rank = 0, int ranks = 1) {
+  std::vector<fs::path> files;
+  for (const CkptFile& c : all_checkpoint_files(out_dir))
+    if (c.ranks == ranks && c.rank == rank) files.push_back(c.path);
   return files;
 }
 
@@ -117,7 +150,7 @@ std::string write_checkpoint(const std::string& out_dir, long step, const Checkp
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) throw std::runtime_error(fmt::format("cannot create {}: {}", dir.string(), ec.message()));
-  const std::string path = (dir / fmt::format("step_{:012d}.ckpt", step)).string();
+  const std::string path = (dir / checkpoint_file_name(step, 0, 1)).string();
   write_file_atomic(path, serialize_checkpoint(c));  // temporary file, fsync, rename, fsync of the folder
   auto files = checkpoint_files(out_dir);
   for (size_t i = 0; i + static_cast<size_t>(std::max(keep, 1)) < files.size(); ++i) fs::remove(files[i], ec);
@@ -144,6 +177,72 @@ std::optional<std::pair<std::string, Checkpoint>> newest_checkpoint(const std::s
     } catch (const std::exception& e) {
       fmt::print(stderr, "pdlab: warning: skipping damaged checkpoint: {}\n", e.what());
     }
+  }
+  return std::nullopt;
+}
+
+std::string checkpoint_file_name(long step, int rank, int ranks) {
+  return ranks < 2 ? fmt::format("step_{:012d}.ckpt", step) : fmt::format("step_{:012d}.rank{}-of-{}.ckpt", step, rank, ranks);
+}
+
+std::string write_checkpoint_part(const std::string& out_dir, long step, const Checkpoint& c, int rank, int ranks) {
+  const fs::path dir = fs::path(out_dir) / kCheckpointDir;
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw std::runtime_error(fmt::format("cannot create {}: {}", dir.string(), ec.message()));
+  const std::string path = (dir / checkpoint_file_name(step, rank, ranks)).string();
+  write_file_atomic(path, serialize_checkpoint(c));
+  return path;
+}
+
+void prune_checkpoint_parts(const std::string& out_dir, int rank, int ranks, int keep) {
+  const auto files = checkpoint_files(out_dir, rank, ranks);
+  std::error_code ec;
+  for (size_t i = 0; i + static_cast<size_t>(std::max(keep, 1)) < files.size(); ++i) fs::remove(files[i], ec);
+}
+
+std::vector<int> checkpoint_rank_counts(const std::string& out_dir) {
+  std::set<int> counts;
+  for (const CkptFile& c : all_checkpoint_files(out_dir)) counts.insert(c.ranks);
+  return {counts.begin(), counts.end()};
+}
+
+namespace {
+// The steps with at least one file of a run over `ranks` ranks, newest first, as rank 0 lists
+// them (so that every rank tries the same steps in the same order).
+std::vector<long> candidate_steps(const std::string& out_dir, int ranks) {
+  std::vector<double> steps;
+  if (comm::root())
+    for (const CkptFile& c : all_checkpoint_files(out_dir))
+      if (c.ranks == ranks && (steps.empty() || steps.back() != static_cast<double>(c.step)))
+        steps.push_back(static_cast<double>(c.step));  // exact: steps are far below 2^53
+  double count = static_cast<double>(steps.size());
+  comm::broadcast(&count, 1, 0);
+  steps.resize(static_cast<size_t>(count));
+  comm::broadcast(steps.data(), steps.size(), 0);
+  return {steps.rbegin(), steps.rend()};
+}
+
+// This rank's file of `step`, read back and checked to be its own; nullopt (with a warning) if not.
+std::optional<Checkpoint> read_own_part(const std::string& path, int rank, int ranks) {
+  try {
+    Checkpoint c = read_checkpoint(path);
+    if (c.meta.value("rank", -1) != rank || c.meta.value("ranks", 0) != ranks)
+      throw std::runtime_error(fmt::format("{}: written as rank {} of {}, expected rank {} of {}", path,
+                                           c.meta.value("rank", -1), c.meta.value("ranks", 0), rank, ranks));
+    return c;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "pdlab: warning: skipping damaged checkpoint: {}\n", e.what());
+    return std::nullopt;
+  }
+}
+}  // namespace
+
+std::optional<std::pair<std::string, Checkpoint>> newest_checkpoint_part(const std::string& out_dir, int rank, int ranks) {
+  for (long step : candidate_steps(out_dir, ranks)) {
+    const std::string path = (fs::path(out_dir) / kCheckpointDir / checkpoint_file_name(step, rank, ranks)).string();
+    std::optional<Checkpoint> mine = read_own_part(path, rank, ranks);
+    if (!comm::any(!mine)) return std::make_pair(path, std::move(*mine));  // intact on every rank
   }
   return std::nullopt;
 }
