@@ -1,7 +1,9 @@
 // Clean stops: SIGINT and SIGTERM (and RunOptions::stop_requested) end the run after the step in
 // progress, once that step's state passed the fault check; the driver then writes an
 // "interrupted" summary, and the checkpoint observer a final checkpoint. The handlers are
-// installed for the run's duration only.
+// installed for the run's duration only. Over MPI ranks the ranks agree every 64 steps whether
+// any of them was signalled or asked to stop (stop_requested is called there only), and all stop
+// at that step.
 #include <csignal>
 #include <mutex>
 
@@ -41,8 +43,11 @@ public:
   void step(RunContext& c, long step, double) override {
     if (comm::size() > 1) {  // over MPI ranks: all stop at the same step, seen every 64 steps
       if (step % 64 != 0) return;
-      const int sig = comm::max(static_cast<int>(g_stop_signal));
-      if (sig) throw Interrupted{sig};
+      // A signal on any rank (its number + 1), else a request on any rank (1), else 0.
+      const bool requested = c.opt.stop_requested && c.opt.stop_requested();
+      const int mine = g_stop_signal ? static_cast<int>(g_stop_signal) + 1 : requested ? 1 : 0;
+      const int agreed = comm::max(mine);
+      if (agreed) throw Interrupted{agreed - 1};
       return;
     }
     if (g_stop_signal) throw Interrupted{static_cast<int>(g_stop_signal)};
