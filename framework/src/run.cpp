@@ -146,10 +146,6 @@ private:
                        fmt::format("'{}' cannot write or resume checkpoints (no bit-identical restart of its state); "
                                    "expected velocity_verlet, or a run without --checkpoint-interval / --resume",
                                    cfg_.time.integrator));
-    if ((ckpt || opt_.resume) && sys_->decomp)
-      throw InputError(cfg_.file, 0, ckpt ? "--checkpoint-interval" : "--resume",
-                       fmt::format("expected a run on one process: checkpoints of a run over {} MPI ranks are not written yet",
-                                   comm::size()));
     if ((ckpt || opt_.resume) && opt_.out_dir.empty())
       throw InputError(cfg_.file, 0, ckpt ? "--checkpoint-interval" : "--resume",
                        "expected an output folder: checkpoints are files");
@@ -163,20 +159,43 @@ private:
       if (sj && (old = nlohmann::json::parse(sj, nullptr, false)).is_object() && old.value("status", "") == "completed")
         throw InputError(opt_.out_dir, 0, "--resume", "expected an unfinished run, but summary.json says it completed");
     }
-    auto nc = newest_checkpoint(opt_.out_dir);
+    const int ranks = sys_->decomp ? sys_->decomp->ranks : 1;
+    check_rank_count(ranks);
+    auto nc = ranks > 1 ? newest_checkpoint_part(opt_.out_dir, sys_->decomp->rank, ranks) : newest_checkpoint(opt_.out_dir);
     if (!nc)
       throw InputError(opt_.out_dir, 0, "--resume",
-                       "expected checkpoints/step_*.ckpt (written by --checkpoint-interval or at SIGINT/SIGTERM), found none");
+                       ranks > 1 ? fmt::format("expected a step whose {} files checkpoints/step_*.rank*-of-{}.ckpt all read back "
+                                               "intact (written by --checkpoint-interval or at SIGINT/SIGTERM), found none", ranks, ranks)
+                                 : "expected checkpoints/step_*.ckpt (written by --checkpoint-interval or at SIGINT/SIGTERM), found none");
     ck_path_ = nc->first;
     ck_ = std::move(nc->second);
+    check_checkpoint();
+  }
+
+  // A checkpoint is resumed on the rank count it was written on: each rank's file holds its strip.
+  void check_rank_count(int ranks) const {
+    const std::vector<int> counts = checkpoint_rank_counts(opt_.out_dir);
+    if (counts.empty() || std::find(counts.begin(), counts.end(), ranks) != counts.end()) return;
+    const auto of = [](int n) { return fmt::format("{} {}", n, n == 1 ? "rank" : "ranks"); };
+    const int p = counts.back();
+    throw InputError(opt_.out_dir, 0, "--resume",
+                     fmt::format("expected the rank count the checkpoints were written on: written on {}, this run has {} "
+                                 "(each rank's file holds its own strip of the plate); resume with {}",
+                                 of(p), of(ranks), p == 1 ? "pdlab run --resume (no mpirun)" : fmt::format("mpirun -np {}", p)));
+  }
+
+  // The checkpoint's format and configuration against this run's (every rank agrees: its own
+  // file may differ only where the set of files was tampered with).
+  void check_checkpoint() const {
     const auto& m = ck_->meta;
-    if (m.value("version", 0) != kCheckpointVersion)
+    if (comm::any(m.value("version", 0) != kCheckpointVersion))
       throw InputError(ck_path_, 0, "--resume",
                        fmt::format("expected a checkpoint of format version {}, got version {} (written by another "
                                    "pdlab); rerun from the start", kCheckpointVersion, m.value("version", 0)));
     const System& S = *sys_;
-    if (m.value("points", size_t{0}) != S.n() || m.value("directed_bonds", size_t{0}) != S.bonds.size() ||
-        m.value("integrator", std::string()) != cfg_.time.integrator || m.value("dt", 0.0) != dt_)
+    const bool differs = m.value("points", size_t{0}) != S.n() || m.value("directed_bonds", size_t{0}) != S.bonds.size() ||
+                         m.value("integrator", std::string()) != cfg_.time.integrator || m.value("dt", 0.0) != dt_;
+    if (comm::any(differs))
       throw InputError(ck_path_, 0, "--resume",
                        fmt::format("expected a checkpoint of this configuration ({} points, {} bonds, {}, dt {}), got {} points, "
                                    "{} bonds, {}, dt {}", S.n(), S.bonds.size(), cfg_.time.integrator, dt_, m.value("points", 0),
