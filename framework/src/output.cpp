@@ -318,6 +318,43 @@ PartFieldWriter::PartFieldWriter(const std::string& dir, const Points& P, const 
   if (comm::root()) write_xdmf_index(dir_, stem_, n_, snaps_);
 }
 
+PartFieldWriter::PartFieldWriter(const std::string& dir, const Points& P, const Decomposition& d, const std::string& stem,
+                                 const FieldWriter::Reopen& ro)
+    : dir_(dir), stem_(stem), path_(dir + "/" + stem + ".h5"), d_(d), n_(static_cast<size_t>(P.nx) * static_cast<size_t>(P.ny)) {
+  no_hdf5_atexit();
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  for (size_t i = 0; i < ro.times.size(); ++i) snaps_.emplace_back(ro.times[i], fmt::format("snapshot_{:03d}", i), ro.fields);
+  std::string error;
+  if (comm::root()) {
+    try {
+      cut_back(ro.times.size());
+      write_xdmf_index(dir_, stem_, n_, snaps_);
+    } catch (const std::exception& e) {
+      error = e.what();
+    }
+  }
+  if (comm::any(!error.empty())) throw std::runtime_error(comm::root() ? error : fmt::format("rank 0 could not reopen {}", path_));
+}
+
+// Rank 0, resuming: the file's first `keep` snapshots must be there; later ones are deleted.
+void PartFieldWriter::cut_back(size_t keep) const {
+  hid_t f = H5Fopen(path_.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  if (f < 0) throw std::runtime_error(fmt::format("cannot reopen {} to resume (missing or damaged)", path_));
+  try {
+    for (size_t i = 0;; ++i) {
+      const std::string g = fmt::format("snapshot_{:03d}", i);
+      const htri_t there = H5Lexists(f, g.c_str(), H5P_DEFAULT);
+      if (i < keep && there <= 0) throw std::runtime_error(fmt::format("cannot resume: {} lacks /{}", path_, g));
+      if (i >= keep && there <= 0) break;
+      if (i >= keep) check(H5Ldelete(f, g.c_str(), H5P_DEFAULT), "delete a snapshot written after the checkpoint");
+    }
+  } catch (...) {
+    H5Fclose(f);
+    throw;
+  }
+  check(H5Fclose(f), "close");
+}
+
 void PartFieldWriter::in_turn(const std::function<void(long file)>& write) const {
   comm::barrier();  // rank 0 created what the ranks write into
   for (int r = 0; r < d_.ranks; ++r) {

@@ -64,11 +64,17 @@ private:
 class PartFieldWriter {
 public:
   PartFieldWriter(const std::string& dir, const Points& held, const Decomposition& d, const std::string& stem = "fields");
+  // Resuming (as FieldWriter's Reopen): rank 0 reopens DIR/<stem>.h5, keeps the snapshots the
+  // checkpoint had written and deletes any after them. Throws std::runtime_error on every rank
+  // when the file lacks one of them.
+  PartFieldWriter(const std::string& dir, const Points& held, const Decomposition& d, const std::string& stem,
+                  const FieldWriter::Reopen& reopen);
   void write_snapshot(double t, const std::vector<FieldData>& fields);
   void close() {}
 
 private:
   void in_turn(const std::function<void(long file)>& write) const;
+  void cut_back(size_t keep) const;
   std::string dir_, stem_, path_;
   Decomposition d_;
   size_t n_;  // points of the whole plate

@@ -76,20 +76,21 @@ public:
   void finish(RunContext& c, RunEnd& end) override {
     if (end.status != "unstable" || !c.writes_files()) return;
     System& S = c.sys;
-    if (S.decomp) {  // each rank holds its own strip only
-      end.message += fmt::format(" (last good state: t = {:.6g} s, step {}; last_good.h5 is not written by a run over MPI ranks)",
-                                 good_t_, good_step_);
+    std::vector<double> u3, v3;
+    vector3(good_state_.data(), S.n(), u3);
+    vector3(good_state_.data() + 2 * S.n(), S.n(), v3);
+    const std::vector<FieldData> fields = {{"displacement", 3, u3.data(), "m"},
+                                           {"velocity", 3, v3.data(), "m/s"},
+                                           {"damage", 1, S.damage().data(), "1"}};
+    const std::string said = fmt::format(" (last good state: t = {:.6g} s, step {}, in last_good.h5)", good_t_, good_step_);
+    if (S.decomp) {  // each rank its own points, as fields.h5; a failure ends every rank (main)
+      PartFieldWriter(c.opt.out_dir, S.points, *S.decomp, "last_good").write_snapshot(good_t_, fields);
+      end.message += said;
       return;
     }
     try {
-      std::vector<double> u3, v3;
-      vector3(good_state_.data(), S.n(), u3);
-      vector3(good_state_.data() + 2 * S.n(), S.n(), v3);
-      FieldWriter lg(c.opt.out_dir, S.points, "last_good");
-      lg.write_snapshot(good_t_, {{"displacement", 3, u3.data(), "m"},
-                                  {"velocity", 3, v3.data(), "m/s"},
-                                  {"damage", 1, S.damage().data(), "1"}});
-      end.message += fmt::format(" (last good state: t = {:.6g} s, step {}, in last_good.h5)", good_t_, good_step_);
+      FieldWriter(c.opt.out_dir, S.points, "last_good").write_snapshot(good_t_, fields);
+      end.message += said;
     } catch (const std::exception& w) {
       end.message += fmt::format(" (last_good.h5 could not be written: {})", w.what());
     }

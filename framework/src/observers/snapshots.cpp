@@ -23,13 +23,16 @@ public:
     if (out.snapshots.empty() || out.fields.empty()) return;
     specs_.clear();
     for (const auto& f : out.fields) specs_.push_back(find_field(f));
+    FieldWriter::Reopen ro;  // resuming: the snapshots the checkpoint had written
+    ro.times = times_;
+    for (const FieldSpec* f : specs_) ro.fields.push_back({f->name, f->components});
     if (c.writes_files() && c.sys.decomp) {  // over MPI ranks: each rank writes its own points
-      part_.emplace(c.opt.out_dir, c.sys.points, *c.sys.decomp);
+      if (c.resumed)
+        part_.emplace(c.opt.out_dir, c.sys.points, *c.sys.decomp, "fields", ro);
+      else
+        part_.emplace(c.opt.out_dir, c.sys.points, *c.sys.decomp);
     } else if (c.writes_files()) {
       if (c.resumed) {
-        FieldWriter::Reopen ro;
-        ro.times = times_;
-        for (const FieldSpec* f : specs_) ro.fields.push_back({f->name, f->components});
         writer_.emplace(c.opt.out_dir, c.sys.points, "fields", ro);
       } else {
         writer_.emplace(c.opt.out_dir, c.sys.points);
