@@ -143,6 +143,13 @@ if(PDLAB_MPI AND MPIEXEC_EXECUTABLE AND NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
                    $<TARGET_FILE:mpi_broken_flags> ${MPIEXEC_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/data/mpi_plate.toml
                    ${CMAKE_CURRENT_BINARY_DIR}/mpi_state_based --ranks 2,3 model.rhs=state_based model.state_based.nu=0.25)
   set_tests_properties(test_mpi_state_based PROPERTIES LABELS mpi TIMEOUT 300 ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
+  # Checkpoints over 2 and 3 ranks: stopped, resumed on the same count bit for bit the plain run
+  # (a spoiled newest step skipped by all ranks), refused on another count; last_good.h5.
+  add_test(NAME test_mpi_checkpoints
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/mpi/checkpoints.py $<TARGET_FILE:pdlab>
+                   $<TARGET_FILE:mpi_broken_flags> ${MPIEXEC_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/data/mpi_plate.toml
+                   ${CMAKE_CURRENT_BINARY_DIR}/mpi_checkpoints)
+  set_tests_properties(test_mpi_checkpoints PROPERTIES LABELS mpi TIMEOUT 300 ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
 endif()
 
 # The Python package (python/, docs/python.md): pytest under Debian's interpreter, one ctest test

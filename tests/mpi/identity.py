@@ -38,11 +38,13 @@ def h5_items(path):
     return out
 
 
-def compare(ref, other, ranks, flags=True):
+def compare(ref, other, ranks, flags=True, ignore=()):
+    """What differs between the runs in folders ref and other (ranks: other's rank count); summary
+    keys in `ignore` are not compared."""
     failures = []
     rs, os_ = (json.load(open(os.path.join(d, "summary.json"))) for d in (ref, other))
     for k in sorted(set(rs) | set(os_)):
-        if k not in RUN_KEYS and rs.get(k) != os_.get(k):
+        if k not in RUN_KEYS and k not in ignore and rs.get(k) != os_.get(k):
             failures.append(f"summary.json[{k}]: {rs.get(k)!r} != {os_.get(k)!r}")
     if os_["ranks"] != ranks or len(os_["points_per_rank"]) != ranks or sum(os_["points_per_rank"]) != rs["points"]:
         failures.append(f"ranks / points_per_rank: {os_['ranks']}, {os_['points_per_rank']}")
