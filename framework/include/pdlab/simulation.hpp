@@ -30,7 +30,8 @@ struct RunOptions {
   bool quiet = false;
   bool plots = true;    // call tools/plot_fields.py after the run (if output.plots)
   // Checkpoints (checkpoint.hpp): one every checkpoint_interval seconds of wall-clock time
-  // (0: after every step; < 0: none, except the final one SIGINT/SIGTERM write).
+  // (0: after every step; < 0: none, except the final one SIGINT/SIGTERM write). Over MPI ranks
+  // the interval is looked at, and agreed, every 64 steps (0: every 64th step).
   double checkpoint_interval = -1;
   bool resume = false;  // continue from the newest checkpoint in out_dir
   // Keep history rows and snapshot fields in RunResult as well.
@@ -38,7 +39,8 @@ struct RunOptions {
   // Called every 1% of simulated time (and at the end), unless quiet; replaces the progress
   // lines on stderr when set.
   std::function<void(const Progress&)> progress;
-  // Polled after every step; true stops the run cleanly, as SIGINT does.
+  // Polled after every step (over MPI ranks: every 64th, the ranks agreeing); true stops the run
+  // cleanly, as SIGINT does.
   std::function<bool()> stop_requested;
   // Called with the System as the run ended, before the summary (tests and diagnostics: the
   // bonds' state, the model's arrays).

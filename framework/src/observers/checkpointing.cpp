@@ -28,11 +28,12 @@ public:
   void start(RunContext&) override { last_ = Clock::now(); }
 
   void step(RunContext& c, long step, double) override {
-    if (c.opt.checkpoint_interval < 0) return;
-    const bool due = std::chrono::duration<double>(Clock::now() - last_).count() >= c.opt.checkpoint_interval;
+    const double interval = c.opt.checkpoint_interval;
+    if (interval < 0) return;
+    const auto due = [&] { return std::chrono::duration<double>(Clock::now() - last_).count() >= interval; };
     if (c.sys.decomp) {  // every rank at the same step
-      if (step % kAgreeEvery != 0 || !(c.opt.checkpoint_interval == 0 || comm::any(due))) return;
-    } else if (!due) {
+      if (step % kAgreeEvery != 0 || (interval > 0 && !comm::any(due()))) return;
+    } else if (!due()) {
       return;
     }
     write(c);
