@@ -69,7 +69,7 @@ struct CkptFile {
 };
 
 std::optional<CkptFile> parse_name(const fs::path& p) {
-  static const std::regex name(R"(step_(\d{12})(?:\.rank(\d+)-of-(\d+))?\.ckpt)");
+  static const std::regex name(R"(step_(\d{12})(?:\.rank(\d{1,6})-of-(\d{1,6}))?\.ckpt)");
   std::smatch m;
   const std::string f = p.filename().string();
   if (!std::regex_match(f, m, name)) return std::nullopt;
