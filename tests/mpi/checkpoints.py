@@ -9,7 +9,8 @@ snapshot (fields.h5 and history.csv are cut back to it). Resuming on another ran
 one process) is refused with exit 2 and one line; the resume on the same count ends with
 summary.json's numbers, history.csv, fields.h5, fields.xmf and every bond's broken flag byte for
 byte those of the plain one-process run. Then `pdlab run` itself on 2 ranks: SIGTERM to one rank
-(agreed by all, final checkpoint) and `mpirun pdlab run --resume` give the plain run's files.
+(agreed by all, final checkpoint) and `mpirun pdlab run --resume` give the plain run's files;
+the state-based model on 3 ranks, stopped and resumed, gives its plain run's files and flags.
 Last, an unstable run (dt above the stable step) on 2 ranks writes last_good.h5 with the plain
 run's datasets.
 
@@ -143,6 +144,21 @@ def sigterm_and_resume(mpi, pdlab, experiment, ref, work):
     return [f"2 ranks, SIGTERM and pdlab run --resume: {f}" for f in failures + compare(ref, d, 2, flags=False, ignore=IGNORE)]
 
 
+def state_based(mpi, flags, experiment, work):
+    """The state-based model (a second exchange per evaluation) on 3 ranks, stopped and resumed
+    from its newest step: the plain run's files and broken flags."""
+    sets = ["model.rhs=state_based", "model.state_based.nu=0.25"]
+    ref, d = os.path.join(work, "state_based_plain"), os.path.join(work, "state_based_np3")
+    run([flags, experiment, ref] + sets)
+    run(mpi + ["-np", "3", flags, experiment, d] + sets + ["--checkpoint-interval", "0", "--stop-at-poll", str(STOP_POLL)],
+        EXIT_INTERRUPTED)
+    run(mpi + ["-np", "3", flags, "--resume", d])
+    s = json.load(open(os.path.join(d, "summary.json")))
+    failures = [] if s.get("resumed_from", "").endswith(f"step_{64 * STOP_POLL:012d}.rank0-of-3.ckpt") else \
+        [f"resumed_from {s.get('resumed_from')!r}, expected the newest step's"]
+    return [f"state-based, 3 ranks, resumed: {f}" for f in failures + compare(ref, d, 3, ignore=IGNORE)]
+
+
 def last_good(mpi, pdlab, experiment, work):
     """An unstable run: last_good.h5 (and the rest) of 2 ranks equal the plain run's."""
     sets = ["--set", "time.dt=0.5e-6", "--set", "time.allow_unstable=true"]
@@ -172,10 +188,12 @@ def main():
     for ranks in (2, 3):
         failures += resume_on(mpi, pdlab, flags, experiment, ref, work, ranks)
     failures += sigterm_and_resume(mpi, pdlab, experiment, ref, work)
+    failures += state_based(mpi, flags, experiment, work)
     failures += last_good(mpi, pdlab, experiment, work)
     if failures:
         sys.exit("FAIL:\n  " + "\n  ".join(failures))
-    print("ok: resumed on 2 and 3 ranks bit for bit the plain run; other rank counts refused; last_good.h5 as one process")
+    print("ok: resumed on 2 and 3 ranks (bond-based and state-based) bit for bit the plain run; other rank counts "
+          "refused; last_good.h5 as one process")
 
 
 if __name__ == "__main__":
