@@ -159,7 +159,7 @@ Command add_run(CLI::App& app) {
   auto* run = app.add_subcommand("run", "run an experiment file");
   run->add_option("file", a->file, "experiment file (TOML); not with --resume");
   run->add_option("--checkpoint-interval", a->checkpoint_interval,
-                  "write a restart file every T seconds of wall-clock time (0: every step) into OUT/checkpoints")
+                  "write a restart file every T seconds of wall-clock time (0: every step; over MPI ranks every 64th) into OUT/checkpoints")
       ->check(CLI::NonNegativeNumber);
   run->add_option("--resume", a->resume_dir, "continue the run in DIR from its newest checkpoint (uses DIR/config.resolved.toml)");
   run->add_option("-o,--out", a->out_dir, "output folder (default: [output] dir, else out/<name>)");
