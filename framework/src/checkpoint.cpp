@@ -8,10 +8,10 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstdint>
+#include <cctype>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <regex>
 #include <set>
 #include <sstream>
 #include <tuple>
@@ -68,14 +68,38 @@ struct CkptFile {
   fs::path path;
 };
 
+// A run of lo to hi decimal digits of f at `at` (no more digits after them), moving past it.
+std::optional<long> digits(const std::string& f, size_t& at, size_t lo, size_t hi) {
+  size_t n = 0;
+  while (at + n < f.size() && std::isdigit(static_cast<unsigned char>(f[at + n]))) ++n;
+  if (n < lo || n > hi) return std::nullopt;
+  const long v = std::stol(f.substr(at, n));
+  at += n;
+  return v;
+}
+
+// step_<12 digits>.ckpt, or step_<12 digits>.rank<r>-of-<P>.ckpt (r, P of at most six digits, P >= 2:
+// a run on one process writes plain names).
 std::optional<CkptFile> parse_name(const fs::path& p) {
-  static const std::regex name(R"(step_(\d{12})(?:\.rank(\d{1,6})-of-(\d{1,6}))?\.ckpt)");
-  std::smatch m;
   const std::string f = p.filename().string();
-  if (!std::regex_match(f, m, name)) return std::nullopt;
-  CkptFile c{std::stol(m[1].str()), 0, 1, p};
-  if (m[2].matched) c.rank = std::stoi(m[2].str()), c.ranks = std::stoi(m[3].str());
-  if (c.ranks < 2 && m[2].matched) return std::nullopt;  // a run on one process writes plain names
+  size_t at = 0;
+  const auto eat = [&](const std::string& lit) {
+    if (f.compare(at, lit.size(), lit) != 0) return false;
+    at += lit.size();
+    return true;
+  };
+  if (!eat("step_")) return std::nullopt;
+  const auto step = digits(f, at, 12, 12);
+  if (!step) return std::nullopt;
+  CkptFile c{*step, 0, 1, p};
+  if (eat(".rank")) {
+    const auto r = digits(f, at, 1, 6);
+    if (!r || !eat("-of-")) return std::nullopt;
+    const auto n = digits(f, at, 1, 6);
+    if (!n || *n < 2) return std::nullopt;
+    c.rank = static_cast<int>(*r), c.ranks = static_cast<int>(*n);
+  }
+  if (!eat(".ckpt") || at != f.size()) return std::nullopt;
   return c;
 }
 
