@@ -169,15 +169,10 @@ Checkpoint parse_checkpoint(const std::string& bytes) {
   return c;
 }
 
+// One process's checkpoint: the one part of a run on one rank.
 std::string write_checkpoint(const std::string& out_dir, long step, const Checkpoint& c, int keep) {
-  const fs::path dir = fs::path(out_dir) / kCheckpointDir;
-  std::error_code ec;
-  fs::create_directories(dir, ec);
-  if (ec) throw std::runtime_error(fmt::format("cannot create {}: {}", dir.string(), ec.message()));
-  const std::string path = (dir / checkpoint_file_name(step, 0, 1)).string();
-  write_file_atomic(path, serialize_checkpoint(c));  // temporary file, fsync, rename, fsync of the folder
-  auto files = checkpoint_files(out_dir);
-  for (size_t i = 0; i + static_cast<size_t>(std::max(keep, 1)) < files.size(); ++i) fs::remove(files[i], ec);
+  const std::string path = write_checkpoint_part(out_dir, step, c, 0, 1);
+  prune_checkpoint_parts(out_dir, 0, 1, keep);
   return path;
 }
 
@@ -215,7 +210,7 @@ std::string write_checkpoint_part(const std::string& out_dir, long step, const C
   fs::create_directories(dir, ec);
   if (ec) throw std::runtime_error(fmt::format("cannot create {}: {}", dir.string(), ec.message()));
   const std::string path = (dir / checkpoint_file_name(step, rank, ranks)).string();
-  write_file_atomic(path, serialize_checkpoint(c));
+  write_file_atomic(path, serialize_checkpoint(c));  // temporary file, fsync, rename, fsync of the folder
   return path;
 }
 

@@ -32,7 +32,7 @@ public:
     if (interval < 0) return;
     const auto due = [&] { return std::chrono::duration<double>(Clock::now() - last_).count() >= interval; };
     if (c.sys.decomp) {  // every rank at the same step
-      if (step % kAgreeEvery != 0 || (interval > 0 && !comm::any(due()))) return;
+      if (step % kRankAgreementSteps != 0 || (interval > 0 && !comm::any(due()))) return;
     } else if (!due()) {
       return;
     }
@@ -59,8 +59,6 @@ public:
   }
 
 private:
-  static constexpr long kAgreeEvery = 64;  // steps between the ranks' agreements (as interrupt.cpp's)
-
   void write(RunContext& c) {
     if (c.sys.decomp) return write_part(c);
     path_ = write_checkpoint(c.opt.out_dir, c.integ.steps(), save_checkpoint(c));

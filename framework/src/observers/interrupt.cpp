@@ -42,7 +42,7 @@ public:
 
   void step(RunContext& c, long step, double) override {
     if (comm::size() > 1) {  // over MPI ranks: all stop at the same step, seen every 64 steps
-      if (step % 64 != 0) return;
+      if (step % kRankAgreementSteps != 0) return;
       // A signal on any rank (its number + 1), else a request on any rank (1), else 0.
       const bool requested = c.opt.stop_requested && c.opt.stop_requested();
       const int mine = g_stop_signal ? static_cast<int>(g_stop_signal) + 1 : requested ? 1 : 0;

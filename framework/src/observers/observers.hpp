@@ -16,6 +16,11 @@ std::unique_ptr<Observer> make_progress_observer();     // progress.cpp: progres
 std::unique_ptr<Observer> make_history_observer();      // history.cpp: history.csv rows
 std::unique_ptr<Observer> make_snapshot_observer();     // snapshots.cpp: fields.h5 / .xmf
 
+// Over MPI ranks, the steps between the ranks' agreements on stopping (interrupt.cpp) and on
+// writing a checkpoint (checkpointing.cpp): both happen at the same steps, so a stop request and
+// a due checkpoint are seen together.
+inline constexpr long kRankAgreementSteps = 64;
+
 // JSON null for an empty optional, and back.
 inline nlohmann::json json_or_null(const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); }
 inline std::optional<double> opt_of(const nlohmann::json& j) {
