@@ -165,17 +165,14 @@ void idle_barrier() {
   for (int done = 0; MPI_Test(&req, &done, MPI_STATUS_IGNORE), !done;) std::this_thread::sleep_for(std::chrono::milliseconds(1));
 }
 
+// Each rank's string, in rank order on rank 0: their lengths, then their bytes end to end.
 std::vector<std::string> gather_to_root(const std::string& mine) {
   if (g_size == 1) return {mine};
-  std::vector<uint64_t> lengths = gather_to_root(std::vector<uint64_t>{mine.size()});
-  const int n = static_cast<int>(mine.size());
-  std::vector<int> counts(static_cast<size_t>(g_size)), displs(static_cast<size_t>(g_size), 0);
-  size_t total = 0;
-  for (size_t r = 0; r < lengths.size(); ++r) counts[r] = static_cast<int>(lengths[r]), displs[r] = static_cast<int>(total), total += lengths[r];
-  std::string all(total, '\0');
-  MPI_Gatherv(mine.data(), n, MPI_CHAR, all.data(), counts.data(), displs.data(), MPI_CHAR, 0, g_comm);
+  const std::vector<uint64_t> lengths = gather_to_root(std::vector<uint64_t>{mine.size()});
+  const std::vector<char> all = gather(std::vector<char>(mine.begin(), mine.end()), MPI_CHAR, false);
   std::vector<std::string> out;
-  for (size_t r = 0; r < lengths.size(); ++r) out.push_back(all.substr(static_cast<size_t>(displs[r]), lengths[r]));
+  size_t at = 0;
+  for (uint64_t len : lengths) out.emplace_back(all.data() + at, len), at += len;
   return out;
 }
 
