@@ -48,6 +48,23 @@ if(PDLAB_MPI)
   find_package(SUNDIALS REQUIRED COMPONENTS nvecparallel)
 endif()
 
+# Gmsh (GPL-2.0-or-later, Debian's libgmsh-dev, which ships no CMake package): the optional mesh
+# reader (point_source.hpp). Built when found; a binary built with it falls under Gmsh's licence.
+option(PDLAB_GMSH "Read Gmsh geometry scripts and meshes when Gmsh (libgmsh-dev) is found" ON)
+set(PDLAB_HAVE_GMSH OFF)
+if(PDLAB_GMSH)
+  find_path(GMSH_INCLUDE_DIR gmsh.h)
+  find_library(GMSH_LIBRARY gmsh)
+  if(GMSH_INCLUDE_DIR AND GMSH_LIBRARY)
+    set(PDLAB_HAVE_GMSH ON)
+  endif()
+endif()
+if(PDLAB_HAVE_GMSH)
+  message(STATUS "pdlab: Gmsh found (${GMSH_LIBRARY}): the mesh reader is built (the binary falls under Gmsh's GPL-2.0-or-later)")
+else()
+  message(STATUS "pdlab: Gmsh not found (libgmsh-dev) or PDLAB_GMSH=OFF: built without the mesh reader")
+endif()
+
 add_compile_options(-Wall -Wextra)
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
@@ -57,6 +74,9 @@ include(CMakePackageConfigHelpers)
 # --plugin (plugin_loader.hpp) link one copy and share its plugin registries.
 file(GLOB_RECURSE PDLAB_FRAMEWORK_SOURCES CONFIGURE_DEPENDS framework/src/*.cpp)
 file(GLOB_RECURSE PDLAB_MODEL_SOURCES CONFIGURE_DEPENDS models/*.cpp)
+if(NOT PDLAB_HAVE_GMSH)
+  list(FILTER PDLAB_FRAMEWORK_SOURCES EXCLUDE REGEX "/gmsh_mesh\\.cpp$")
+endif()
 add_library(pdlab_core SHARED ${PDLAB_FRAMEWORK_SOURCES} ${PDLAB_MODEL_SOURCES})
 add_library(pdlab::pdlab ALIAS pdlab_core)
 set_target_properties(pdlab_core PROPERTIES OUTPUT_NAME pdlab EXPORT_NAME pdlab)
@@ -84,6 +104,11 @@ target_link_libraries(pdlab_core PUBLIC
   tomlplusplus::tomlplusplus fmt::fmt nlohmann_json::nlohmann_json
   OpenMP::OpenMP_CXX Eigen3::Eigen
   PRIVATE SUNDIALS::arkode SUNDIALS::nvecserial hdf5::hdf5 ${CMAKE_DL_LIBS})
+if(PDLAB_HAVE_GMSH)
+  target_include_directories(pdlab_core SYSTEM PRIVATE ${GMSH_INCLUDE_DIR})
+  target_link_libraries(pdlab_core PRIVATE ${GMSH_LIBRARY})
+  target_compile_definitions(pdlab_core PRIVATE PDLAB_HAVE_GMSH=1)
+endif()
 if(PDLAB_MPI)
   # SUNDIALS' parallel vector: ARKODE over MPI ranks (models/integrator/arkode.cpp).
   target_link_libraries(pdlab_core PRIVATE MPI::MPI_C SUNDIALS::nvecparallel)

@@ -28,6 +28,15 @@ pdlab_test(test_critical_energy verification test_critical_energy.cpp)
 pdlab_test(test_registry registry test_registry.cpp)
 pdlab_test(test_observers registry test_observers.cpp)
 pdlab_test(test_comm mpi test_comm.cpp)
+# Points not on one lattice: point files (HDF5 written by the test itself) and, in a build with
+# Gmsh, meshes (the test reads Gmsh's own mesh nodes to compute the chords' segments).
+pdlab_test(test_point_source verification test_point_source.cpp)
+target_link_libraries(test_point_source PRIVATE hdf5::hdf5)
+if(PDLAB_HAVE_GMSH)
+  target_include_directories(test_point_source SYSTEM PRIVATE ${GMSH_INCLUDE_DIR})
+  target_link_libraries(test_point_source PRIVATE ${GMSH_LIBRARY})
+  target_compile_definitions(test_point_source PRIVATE PDLAB_HAVE_GMSH=1)
+endif()
 
 
 # Plugins (docs/plugins.md). Test plugin libraries, built like a researcher's: modules

@@ -22,6 +22,7 @@ PACKAGES=(
   python3-pytest         # its tests (tests/python/, run by ctest)
   python3-pandas         # pdlab.sweep returns a DataFrame when pandas is there (a list of dicts otherwise)
   clang libomp-dev libclang-rt-14-dev  # .ci/run's fuzz smoke: clang 14, its OpenMP, libFuzzer and the sanitizers
+  libgmsh-dev            # the optional mesh reader (Gmsh 4.8, GPL-2.0-or-later: a binary built with it falls under it)
 )
 
 missing=()
