@@ -36,6 +36,8 @@ if(PDLAB_HAVE_GMSH)
   target_include_directories(test_point_source SYSTEM PRIVATE ${GMSH_INCLUDE_DIR})
   target_link_libraries(test_point_source PRIVATE ${GMSH_LIBRARY})
   target_compile_definitions(test_point_source PRIVATE PDLAB_HAVE_GMSH=1)
+  # Gmsh's own leak on a syntax error is not pdlab's (ASan + UBSan suite, .ci/run).
+  set_property(TEST test_point_source APPEND PROPERTY ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan_gmsh.supp")
 endif()
 
 
