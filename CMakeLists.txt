@@ -60,7 +60,7 @@ if(PDLAB_GMSH)
   endif()
 endif()
 if(PDLAB_HAVE_GMSH)
-  message(STATUS "pdlab: Gmsh found (${GMSH_LIBRARY}): the mesh reader is built (the binary falls under Gmsh's GPL-2.0-or-later)")
+  message(STATUS "pdlab: Gmsh found (${GMSH_LIBRARY}): the mesh reader libpdlab_gmsh.so is built (it falls under Gmsh's GPL-2.0-or-later)")
 elseif(PDLAB_GMSH)
   message(STATUS "pdlab: Gmsh not found (install libgmsh-dev for the mesh reader): built without the mesh reader")
 else()
@@ -76,9 +76,8 @@ include(CMakePackageConfigHelpers)
 # --plugin (plugin_loader.hpp) link one copy and share its plugin registries.
 file(GLOB_RECURSE PDLAB_FRAMEWORK_SOURCES CONFIGURE_DEPENDS framework/src/*.cpp)
 file(GLOB_RECURSE PDLAB_MODEL_SOURCES CONFIGURE_DEPENDS models/*.cpp)
-if(NOT PDLAB_HAVE_GMSH)
-  list(FILTER PDLAB_FRAMEWORK_SOURCES EXCLUDE REGEX "/gmsh_mesh\\.cpp$")
-endif()
+# The Gmsh reader is its own module (below), never part of libpdlab.
+list(FILTER PDLAB_FRAMEWORK_SOURCES EXCLUDE REGEX "/gmsh_mesh\\.cpp$")
 add_library(pdlab_core SHARED ${PDLAB_FRAMEWORK_SOURCES} ${PDLAB_MODEL_SOURCES})
 add_library(pdlab::pdlab ALIAS pdlab_core)
 set_target_properties(pdlab_core PROPERTIES OUTPUT_NAME pdlab EXPORT_NAME pdlab)
@@ -107,9 +106,16 @@ target_link_libraries(pdlab_core PUBLIC
   OpenMP::OpenMP_CXX Eigen3::Eigen
   PRIVATE SUNDIALS::arkode SUNDIALS::nvecserial hdf5::hdf5 ${CMAKE_DL_LIBS})
 if(PDLAB_HAVE_GMSH)
-  target_include_directories(pdlab_core SYSTEM PRIVATE ${GMSH_INCLUDE_DIR})
-  target_link_libraries(pdlab_core PRIVATE ${GMSH_LIBRARY})
+  # libpdlab_gmsh.so, beside libpdlab.so (build tree and install), loaded by read_mesh with dlopen
+  # on the first mesh it reads: libpdlab does not link Gmsh, so a program that reads no mesh does
+  # not load Gmsh's libraries, and only the module falls under Gmsh's GPL-2.0-or-later.
+  add_library(pdlab_gmsh MODULE framework/src/gmsh_mesh.cpp)
+  target_include_directories(pdlab_gmsh SYSTEM PRIVATE ${GMSH_INCLUDE_DIR})
+  target_link_libraries(pdlab_gmsh PRIVATE pdlab_core ${GMSH_LIBRARY})
+  set_target_properties(pdlab_gmsh PROPERTIES OUTPUT_NAME pdlab_gmsh PREFIX lib SUFFIX .so
+                        LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} INSTALL_RPATH "$ORIGIN")
   target_compile_definitions(pdlab_core PRIVATE PDLAB_HAVE_GMSH=1)
+  install(TARGETS pdlab_gmsh LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 endif()
 if(PDLAB_MPI)
   # SUNDIALS' parallel vector: ARKODE over MPI ranks (models/integrator/arkode.cpp).
@@ -121,6 +127,9 @@ endif()
 file(GLOB PDLAB_CLI_SOURCES CONFIGURE_DEPENDS tools/pdlab/*.cpp)
 add_executable(pdlab ${PDLAB_CLI_SOURCES})
 target_link_libraries(pdlab PRIVATE pdlab_core CLI11::CLI11)
+if(PDLAB_HAVE_GMSH)
+  add_dependencies(pdlab pdlab_gmsh)  # built with pdlab: its mesh reader loads the module
+endif()
 # The installed binary finds libpdlab.so relative to itself (the build tree's RPATH is automatic),
 # and its run-time files (Python tools, experiments, validation/reference.toml) likewise in
 # PREFIX/share/pdlab; a binary in this build tree reads them from the source tree (data_dir()).

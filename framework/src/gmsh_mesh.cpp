@@ -1,5 +1,5 @@
-// Points from a Gmsh geometry script or mesh through Gmsh's C++ API (built only with Gmsh,
-// GPL-2.0-or-later; a binary that contains this file falls under that licence). One point per
+// Points from a Gmsh geometry script or mesh through Gmsh's C++ API: the module libpdlab_gmsh.so
+// (built only with Gmsh, GPL-2.0-or-later; the module falls under that licence). One point per
 // 2D element at the centroid of the polygon of its corner nodes, with that polygon's area (the
 // way Peridigm turns an Exodus mesh into points, one per element); physical surfaces become
 // regions, physical curves the sets of points whose element shares an edge with the curve.
@@ -247,7 +247,11 @@ PointCloud model_points(const std::string& path) {
 
 }  // namespace
 
-PointCloud gmsh_points(const std::string& path) {
+}  // namespace pdlab::detail
+
+extern "C" void pdlab_gmsh_points(const std::string& path, pdlab::PointCloud& out) {
+  using namespace pdlab;
+  using namespace pdlab::detail;
   const std::lock_guard<std::mutex> lock(gmsh_mutex);
   const Session session;
   guarded(path, [&] { gmsh::open(path); });
@@ -255,7 +259,7 @@ PointCloud gmsh_points(const std::string& path) {
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char ch) { return static_cast<char>(std::tolower(ch)); });
   if (ext == ".geo") guarded(path, [] { gmsh::model::mesh::generate(2); });
   try {
-    return model_points(path);
+    out = model_points(path);
   } catch (const InputError&) {
     throw;
   } catch (...) {
@@ -263,5 +267,3 @@ PointCloud gmsh_points(const std::string& path) {
     throw InputError(path, 0, "", "gmsh: " + (e.empty() ? std::string("failed without a message") : e));
   }
 }
-
-}  // namespace pdlab::detail

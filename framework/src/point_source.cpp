@@ -1,7 +1,9 @@
 // Point clouds from files: the CSV and HDF5 point readers, the checks every cloud passes, its
-// spacing summary, and read_mesh's front (the Gmsh part is gmsh_mesh.cpp, built with Gmsh only).
+// spacing summary, and read_mesh's front (the Gmsh part is the module libpdlab_gmsh.so, built from
+// gmsh_mesh.cpp with Gmsh only, loaded on the first mesh read).
 #include "pdlab/point_source.hpp"
 
+#include <dlfcn.h>
 #include <hdf5.h>
 
 #include <algorithm>
@@ -14,6 +16,7 @@
 #include <map>
 #include <numeric>
 #include <optional>
+#include <stdexcept>
 
 #include <fmt/core.h>
 
@@ -50,13 +53,36 @@ static void require_file(const std::string& path, const char* what) {
   if (!fs::is_regular_file(path, ec)) throw InputError(path, 0, "", fmt::format("no such file (expected {})", what));
 }
 
+#ifdef PDLAB_HAVE_GMSH
+// The Gmsh module beside this library (the build tree, or PREFIX/lib when installed), loaded
+// once and never closed.
+static PdlabGmshPoints gmsh_module() {
+  static const PdlabGmshPoints f = [] {
+    Dl_info info{};
+    if (!dladdr(reinterpret_cast<void*>(&read_mesh), &info) || !info.dli_fname)
+      throw std::runtime_error("cannot locate libpdlab to find the Gmsh module beside it");
+    const std::string module = (fs::path(info.dli_fname).parent_path() / kPdlabGmshModule).string();
+    void* h = dlopen(module.c_str(), RTLD_NOW | RTLD_LOCAL);
+    if (!h) {
+      const char* e = dlerror();
+      throw std::runtime_error(fmt::format("cannot load the Gmsh module {}: {}", module, e ? e : "unknown dlopen error"));
+    }
+    auto* entry = reinterpret_cast<PdlabGmshPoints>(dlsym(h, "pdlab_gmsh_points"));
+    if (!entry) throw std::runtime_error(fmt::format("{} has no entry point pdlab_gmsh_points", module));
+    return entry;
+  }();
+  return f;
+}
+#endif
+
 PointCloud read_mesh(const std::string& path) {
   const std::string ext = extension(path);
   if (ext != ".geo" && ext != ".msh")
     throw InputError(path, 0, "", fmt::format("expected a Gmsh file, .geo or .msh, got '{}'", ext));
   require_file(path, "a Gmsh .geo or .msh file");
 #ifdef PDLAB_HAVE_GMSH
-  PointCloud c = detail::gmsh_points(path);
+  PointCloud c;
+  gmsh_module()(path, c);
   validate_cloud(c, path);
   return c;
 #else
