@@ -91,19 +91,15 @@ uint32_t relative_anchor(const Points& P) {
 }
 
 ParamSpec simd_param() {
-  ParamSpec s;
-  s.name = "simd", s.kind = ParamSpec::Kind::String, s.default_value = "auto";
-  s.doc = "instruction set of the loops: auto (the widest this CPU has), avx512, avx2 or scalar; all give "
-          "bitwise-identical results";
-  s.choices = {"auto", "avx512", "avx2", "scalar"};
-  return s;
+  return {.name = "simd", .kind = ParamSpec::Kind::String, .default_value = "auto",
+          .doc = "instruction set of the loops: auto (the widest this CPU has), avx512, avx2 or scalar; all give "
+                 "bitwise-identical results",
+          .choices = {"auto", "avx512", "avx2", "scalar"}};
 }
 
 ParamSpec precision_param(const std::string& doc) {
-  ParamSpec s;
-  s.name = "precision", s.kind = ParamSpec::Kind::String, s.default_value = "mixed", s.doc = doc;
-  s.choices = {"mixed", "double"};
-  return s;
+  return {.name = "precision", .kind = ParamSpec::Kind::String, .default_value = "mixed", .doc = doc,
+          .choices = {"mixed", "double"}};
 }
 
 bondk::Isa isa_param(const ParamValues& p, const std::string& key) {

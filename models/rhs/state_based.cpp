@@ -413,10 +413,10 @@ std::unique_ptr<RightHandSide> make_state_based(const ParamValues& p) {
 void register_state_based_rhs() {
   using K = ParamSpec::Kind;
   std::vector<ParamSpec> params = {
-      {"nu", K::Real, "0.3333333333333333", "1",
-       "Poisson's ratio: in (-1, 1) for plane stress, (-1, 0.5) for plane strain", std::nullopt, std::nullopt, {}},
-      {"plane", K::String, "stress", "", "the 2D reduction: stress (thin plate) or strain (thick specimen)",
-       std::nullopt, std::nullopt, {"stress", "strain"}},
+      {.name = "nu", .kind = K::Real, .default_value = "0.3333333333333333", .unit = "1",
+       .doc = "Poisson's ratio: in (-1, 1) for plane stress, (-1, 0.5) for plane strain"},
+      {.name = "plane", .kind = K::String, .default_value = "stress",
+       .doc = "the 2D reduction: stress (thin plate) or strain (thick specimen)", .choices = {"stress", "strain"}},
       rhs::precision_param(
           "bond arithmetic: mixed (Real = float per bond, sums in double; vectorised) or double (the same loops in double)"),
       rhs::simd_param(),

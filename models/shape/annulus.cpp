@@ -46,9 +46,11 @@ void check(const ParamValues& p, const ExperimentConfig&, Section& s) {
 void register_annulus_shape() {
   using K = ParamSpec::Kind;
   std::vector<ParamSpec> params = {
-      {"center", K::Reals, std::nullopt, "m", "[x, y]: the centre", std::nullopt, std::nullopt, {}, false, 2},
-      {"inner_radius", K::Real, std::nullopt, "m", "the hole's radius", 0.0, std::nullopt, {}, true},
-      {"outer_radius", K::Real, std::nullopt, "m", "the outer radius", 0.0, std::nullopt, {}, true},
+      {.name = "center", .kind = K::Reals, .unit = "m", .doc = "[x, y]: the centre", .size = 2},
+      {.name = "inner_radius", .kind = K::Real, .unit = "m", .doc = "the hole's radius", .min = 0.0,
+       .min_exclusive = true},
+      {.name = "outer_radius", .kind = K::Real, .unit = "m", .doc = "the outer radius", .min = 0.0,
+       .min_exclusive = true},
   };
   Registry<Shape>::instance().add({"annulus", "a ring between two radii about a centre", "", std::move(params),
                                    [](const ParamValues& p) { return std::make_unique<Annulus>(p); }, check});

@@ -42,8 +42,8 @@ void check(const ParamValues& p, const ExperimentConfig&, Section& s) {
 void register_circle_shape() {
   using K = ParamSpec::Kind;
   std::vector<ParamSpec> params = {
-      {"center", K::Reals, std::nullopt, "m", "[x, y]: the centre", std::nullopt, std::nullopt, {}, false, 2},
-      {"radius", K::Real, std::nullopt, "m", "the radius", 0.0, std::nullopt, {}, true},
+      {.name = "center", .kind = K::Reals, .unit = "m", .doc = "[x, y]: the centre", .size = 2},
+      {.name = "radius", .kind = K::Real, .unit = "m", .doc = "the radius", .min = 0.0, .min_exclusive = true},
   };
   Registry<Shape>::instance().add({"circle", "a disk of a radius about a centre", "", std::move(params),
                                    [](const ParamValues& p) { return std::make_unique<Circle>(p); }, check});

@@ -60,11 +60,11 @@ void check(const ParamValues& p, const ExperimentConfig&, Section& s) {
 void register_ellipse_shape() {
   using K = ParamSpec::Kind;
   std::vector<ParamSpec> params = {
-      {"center", K::Reals, std::nullopt, "m", "[x, y]: the centre", std::nullopt, std::nullopt, {}, false, 2},
-      {"semi_axes", K::Reals, std::nullopt, "m", "[a, b]: the semi-axes along the ellipse's own x and y", std::nullopt,
-       std::nullopt, {}, false, 2},
-      {"rotation", K::Real, "0", "rad", "the angle of the ellipse's own x axis from x, counter-clockwise", std::nullopt,
-       std::nullopt, {}},
+      {.name = "center", .kind = K::Reals, .unit = "m", .doc = "[x, y]: the centre", .size = 2},
+      {.name = "semi_axes", .kind = K::Reals, .unit = "m",
+       .doc = "[a, b]: the semi-axes along the ellipse's own x and y", .size = 2},
+      {.name = "rotation", .kind = K::Real, .default_value = "0", .unit = "rad",
+       .doc = "the angle of the ellipse's own x axis from x, counter-clockwise"},
   };
   Registry<Shape>::instance().add({"ellipse", "an ellipse of two semi-axes about a centre, rotated", "", std::move(params),
                                    [](const ParamValues& p) { return std::make_unique<Ellipse>(p); }, check});

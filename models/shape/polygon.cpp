@@ -93,8 +93,8 @@ void check(const ParamValues& p, const ExperimentConfig&, Section& s) {
 
 void register_polygon_shape() {
   std::vector<ParamSpec> params = {
-      {"vertices", ParamSpec::Kind::Pairs, std::nullopt, "m",
-       "[[x, y], ...]: at least three corners, either orientation, no two edges crossing", std::nullopt, std::nullopt, {}},
+      {.name = "vertices", .kind = ParamSpec::Kind::Pairs, .unit = "m",
+       .doc = "[[x, y], ...]: at least three corners, either orientation, no two edges crossing"},
   };
   Registry<Shape>::instance().add({"polygon", "a simple polygon given by its vertices", "", std::move(params),
                                    [](const ParamValues& p) { return std::make_unique<Polygon>(p); }, check});

@@ -64,10 +64,12 @@ void check(const ParamValues& p, const ExperimentConfig&, Section& s) {
 void register_rectangle_shape() {
   using K = ParamSpec::Kind;
   std::vector<ParamSpec> params = {
-      {"length", K::Real, "0", "m", "along x from the origin ([geometry], with width)", std::nullopt, std::nullopt, {}},
-      {"width", K::Real, "0", "m", "along y from the origin ([geometry], with length)", std::nullopt, std::nullopt, {}},
-      {"box", K::Pairs, "[]", "m", "[[x0, y0], [x1, y1]]: the rectangle anywhere (instead of length and width)",
-       std::nullopt, std::nullopt, {}},
+      {.name = "length", .kind = K::Real, .default_value = "0", .unit = "m",
+       .doc = "along x from the origin ([geometry], with width)"},
+      {.name = "width", .kind = K::Real, .default_value = "0", .unit = "m",
+       .doc = "along y from the origin ([geometry], with length)"},
+      {.name = "box", .kind = K::Pairs, .default_value = "[]", .unit = "m",
+       .doc = "[[x0, y0], [x1, y1]]: the rectangle anywhere (instead of length and width)"},
   };
   Registry<Shape>::instance().add({"rectangle", "an axis-aligned rectangle: length x width from the origin, or a box",
                                    "", std::move(params), [](const ParamValues& p) { return std::make_unique<Rectangle>(p); },
