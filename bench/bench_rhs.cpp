@@ -122,12 +122,12 @@ void rhs(benchmark::State& st, const std::string& overrides) {
   if (!plate) return;
   pdlab::System& S = *plate;
   std::vector<double> a(2 * S.n());
-  S.rhs_model->acceleration(S.u(), a.data());  // the mixed loops build their arrays on first use
+  S.model().rhs().acceleration(S.u(), a.data());  // the mixed loops build their arrays on first use
   for (auto _ : st) {
-    S.rhs_model->acceleration(S.u(), a.data());
+    S.model().rhs().acceleration(S.u(), a.data());
     benchmark::DoNotOptimize(a.data());
   }
-  count(st, static_cast<double>(S.bonds.size()));
+  count(st, static_cast<double>(S.bonds().size()));
 }
 
 void fused(benchmark::State& st, const std::string& overrides) {
@@ -136,13 +136,13 @@ void fused(benchmark::State& st, const std::string& overrides) {
   if (!plate) return;
   pdlab::System& S = *plate;
   std::vector<double> a(2 * S.n());
-  S.rhs_model->break_and_accelerate(S.u(), a.data());
+  S.model().rhs().break_and_accelerate(S.u(), a.data());
   for (auto _ : st) {
-    const size_t nb = S.rhs_model->break_and_accelerate(S.u(), a.data());
+    const size_t nb = S.model().rhs().break_and_accelerate(S.u(), a.data());
     benchmark::DoNotOptimize(nb);
     benchmark::DoNotOptimize(a.data());
   }
-  count(st, static_cast<double>(S.bonds.size()));
+  count(st, static_cast<double>(S.bonds().size()));
 }
 
 void BM_fused(benchmark::State& st) { fused(st, ""); }
@@ -164,26 +164,26 @@ void BM_sb_rhs(benchmark::State& st) {
   if (!plate) return;
   pdlab::System& S = *plate;
   std::vector<double> a(2 * S.n());
-  S.rhs_model->precompute(S.u());
-  S.rhs_model->acceleration(S.u(), a.data());
+  S.model().rhs().precompute(S.u());
+  S.model().rhs().acceleration(S.u(), a.data());
   for (auto _ : st) {
-    S.rhs_model->precompute(S.u());
-    S.rhs_model->acceleration(S.u(), a.data());
+    S.model().rhs().precompute(S.u());
+    S.model().rhs().acceleration(S.u(), a.data());
     benchmark::DoNotOptimize(a.data());
   }
-  count(st, static_cast<double>(S.bonds.size()));
+  count(st, static_cast<double>(S.bonds().size()));
 }
 
 void BM_sb_energy(benchmark::State& st) {
   omp_set_num_threads(static_cast<int>(st.range(0)));
   pdlab::System& S = paper_plate(kStateBased);
   std::vector<double> W(S.n());
-  S.rhs_model->strain_energy_density(S.u(), W.data());
+  S.model().rhs().strain_energy_density(S.u(), W.data());
   for (auto _ : st) {
-    S.rhs_model->strain_energy_density(S.u(), W.data());
+    S.model().rhs().strain_energy_density(S.u(), W.data());
     benchmark::DoNotOptimize(W.data());
   }
-  count(st, static_cast<double>(S.bonds.size()));
+  count(st, static_cast<double>(S.bonds().size()));
 }
 
 void BM_energy(benchmark::State& st) {
@@ -195,7 +195,7 @@ void BM_energy(benchmark::State& st) {
     S.strain_energy_density(W);
     benchmark::DoNotOptimize(W.data());
   }
-  count(st, static_cast<double>(S.bonds.size()));
+  count(st, static_cast<double>(S.bonds().size()));
 }
 
 // One whole velocity-Verlet step as a run takes it (System::fused_verlet_step: kick and drift folded
@@ -211,7 +211,7 @@ void BM_verlet_step(benchmark::State& st) {
     S.fused_verlet_step(0.0, 0.0, 0.0, 0.0, a.data());
     benchmark::DoNotOptimize(a.data());
   }
-  count(st, static_cast<double>(S.bonds.size()));
+  count(st, static_cast<double>(S.bonds().size()));
 }
 
 // The arithmetic limit of the grouped AVX-512 loop: its instruction sequence per 16 bonds
@@ -267,10 +267,10 @@ void BM_register_limit(benchmark::State& st) {
 void BM_plain_fused(benchmark::State& st) {
   omp_set_num_threads(static_cast<int>(st.range(0)));
   auto& S = paper_plate();
-  const auto& B = S.bonds;
-  const auto& P = S.points;
-  const std::vector<double>& kfd = *S.rhs_model->bond_array("force_constant");
-  const std::vector<double>& rc2d = *S.rhs_model->bond_array("break_radius_squared");
+  const auto& B = S.bonds();
+  const auto& P = S.points();
+  const std::vector<double>& kfd = *S.model().rhs().bond_array("force_constant");
+  const std::vector<double>& rc2d = *S.model().rhs().bond_array("break_radius_squared");
   std::vector<float> kf(kfd.begin(), kfd.end()), rc2(B.size()), len(B.len.begin(), B.len.end());
   for (size_t k = 0; k < B.size(); ++k)
     rc2[k] = std::isfinite(rc2d[k]) ? static_cast<float>(rc2d[k]) : std::numeric_limits<float>::max();
@@ -305,9 +305,9 @@ void BM_plain_fused(benchmark::State& st) {
 void BM_reference_loop(benchmark::State& st) {
   omp_set_num_threads(static_cast<int>(st.range(0)));
   auto& S = paper_plate();
-  const auto& B = S.bonds;
-  const auto& P = S.points;
-  const std::vector<double>& cv = *S.rhs_model->bond_array("micromodulus_volume");
+  const auto& B = S.bonds();
+  const auto& P = S.points();
+  const std::vector<double>& cv = *S.model().rhs().bond_array("micromodulus_volume");
   std::vector<double> a(2 * S.n());
   const double* u = S.u();
   for (auto _ : st) {
@@ -392,7 +392,7 @@ PointUpdates point_update_share(int threads) {
   const auto sec = [](C::time_point x, C::time_point y) { return std::chrono::duration<double>(y - x).count(); };
   for (int k = 0; k < 42; ++k) {
     const auto t0 = C::now();
-    benchmark::DoNotOptimize(S.rhs_model->break_and_accelerate(S.u(), a.data()));
+    benchmark::DoNotOptimize(S.model().rhs().break_and_accelerate(S.u(), a.data()));
     const auto t1 = C::now();
     S.fused_verlet_step(0.0, 0.0, 0.0, 0.0, a.data());
     const auto t2 = C::now();

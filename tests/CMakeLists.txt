@@ -26,7 +26,7 @@ pdlab_test(test_state_based verification test_state_based.cpp)
 pdlab_test(test_conformance verification test_conformance.cpp)
 pdlab_test(test_critical_energy verification test_critical_energy.cpp)
 pdlab_test(test_registry registry test_registry.cpp)
-pdlab_test(test_observers registry test_observers.cpp)
+pdlab_test(test_observers registry test_observers.cpp test_system.cpp)
 pdlab_test(test_comm mpi test_comm.cpp)
 
 

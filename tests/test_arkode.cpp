@@ -70,7 +70,7 @@ ExperimentConfig wave_config(const std::string& integrator, const std::string& m
 void set_pulse(System& S) {
   const double xc = 0.011, yc = 0.013, s = 3.0e-3, A = 1.0e-6;
   for (size_t i = 0; i < S.n(); ++i) {
-    const double dx = S.points.x[i] - xc, dy = S.points.y[i] - yc;
+    const double dx = S.points().x[i] - xc, dy = S.points().y[i] - yc;
     const double g = A * std::exp(-(dx * dx + dy * dy) / (2 * s * s)) / s;
     S.u()[2 * i] = g * dx;
     S.u()[2 * i + 1] = g * dy;
@@ -167,7 +167,7 @@ TEST_CASE("arkode: the table list is every ARKODE_ERKTableID of 6.4, and stats r
     // When the post-step hook (bond breaking, then after_step) runs, ARKODE has evaluated exactly
     // the stages of the steps so far: the next step's first stage comes after the hook, so it sees
     // the bonds the hook broke (no FSAL reuse of a stale last stage, no ERKStepReset needed).
-    S.after_step = [&](long step, double, const double*, const double*) { CHECK(S.rhs_evaluations == stages * step); };
+    S.set_after_step([&](long step, double, const double*, const double*) { CHECK(S.counters().rhs_evaluations == stages * step); });
     integ->advance_to(0.35e-6);  // 3 full steps and one of 0.05 us
     integ->advance_to(0.5e-6);   // a full step and one of 0.05 us
     const auto st = integ->stats();
@@ -220,11 +220,11 @@ TEST_CASE("arkode: fixed-step runs land exactly on stop times that are not multi
     auto integ = make_integrator(cfg);
     std::vector<double> times;
     std::vector<double> last_state;
-    S.after_step = [&](long step, double t, const double*, const double*) {
+    S.set_after_step([&](long step, double t, const double*, const double*) {
       CHECK(step == static_cast<long>(times.size()) + 1);
       times.push_back(t);
-      last_state = S.state;
-    };
+      last_state = S.state().y();
+    });
     integ->init(S, 0.0, 0.05e-6);
     const double t1 = 0.123e-6, t2 = 0.3e-6;
     integ->advance_to(t1);
@@ -232,7 +232,7 @@ TEST_CASE("arkode: fixed-step runs land exactly on stop times that are not multi
     CHECK(integ->steps() == 3);  // 0.05, 0.10, 0.123
     REQUIRE(times.size() == 3);
     CHECK(times.back() == t1);
-    CHECK(S.state == last_state);  // the returned state is the accepted one, bit for bit
+    CHECK(S.state().y() == last_state);  // the returned state is the accepted one, bit for bit
     integ->advance_to(t1);         // already there: nothing happens
     CHECK(integ->steps() == 3);
     integ->advance_to(t2);
@@ -241,7 +241,7 @@ TEST_CASE("arkode: fixed-step runs land exactly on stop times that are not multi
     CHECK(times[3] - times[2] == doctest::Approx(0.05e-6).epsilon(1e-9));
     CHECK(times[5] - times[4] == doctest::Approx(0.05e-6).epsilon(1e-9));
     CHECK(times.back() == t2);
-    CHECK(S.state == last_state);
+    CHECK(S.state().y() == last_state);
   }
 }
 
@@ -251,9 +251,9 @@ TEST_CASE("arkode: an exception thrown by an observer stops ARKODE and reaches t
   System S(cfg);
   set_pulse(S);
   auto integ = make_integrator(cfg);
-  S.after_step = [](long step, double t, const double*, const double*) {
+  S.set_after_step([](long step, double t, const double*, const double*) {
     if (step == 4) throw UnstableError("observer says stop", step, t);
-  };
+  });
   integ->init(S, 0.0, 0.05e-6);
   try {
     integ->advance_to(1.0e-6);
@@ -314,13 +314,13 @@ TEST_CASE("arkode: an adaptive run completes on a cracked plate under traction a
   System S(cfg);
   auto integ = make_integrator(cfg);
   long observed = 0;
-  S.after_step = [&](long, double, const double*, const double*) { ++observed; };
+  S.set_after_step([&](long, double, const double*, const double*) { ++observed; });
   integ->init(S, 0.0, *cfg.time.dt);
   for (int k = 1; k <= 8; ++k) integ->advance_to(k * 0.5e-6);
   CHECK(integ->time() == 4.0e-6);
   const auto st = integ->stats();
   MESSAGE(st.dump());
-  MESSAGE("broken bonds " << S.broken_directed / 2 << ", stable dt " << S.stable_dt());
+  MESSAGE("broken bonds " << S.counters().broken_directed / 2 << ", stable dt " << S.stable_dt());
   CHECK(observed == integ->steps());
   CHECK(st["steps"] == integ->steps());
   REQUIRE(st.contains("min_step"));
@@ -332,8 +332,8 @@ TEST_CASE("arkode: an adaptive run completes on a cracked plate under traction a
   CHECK(mid <= hi);
   CHECK(hi <= 4.0e-6);
   CHECK(st["rhs_evaluations"] == st["rhs_evaluations_arkode"]);
-  CHECK(S.broken_directed > 0);  // bond breaking ran in the post-step hook
-  for (double x : S.state) REQUIRE(std::isfinite(x));
+  CHECK(S.counters().broken_directed > 0);  // bond breaking ran in the post-step hook
+  for (double x : S.state().y()) REQUIRE(std::isfinite(x));
 }
 
 TEST_CASE("arkode: a fixed step above the Silling-Askari estimate is refused, naming time.dt") {
@@ -375,7 +375,7 @@ CrackRun run_rousseau(const std::vector<std::string>& overrides) {
   integ->init(S, 0.0, *cfg.time.dt);
   integ->advance_to(cfg.time.end);
   CrackRun r;
-  r.initiation = S.initiation_time;
+  r.initiation = S.counters().initiation_time;
   S.damage(r.damage);
   r.stats = integ->stats();
   return r;
@@ -455,34 +455,31 @@ Trace crack_trace(const std::vector<std::string>& sets, const Saved* from, bool 
   auto integ = make_integrator(cfg);
   size_t k = 0;
   if (from) {
-    S.state = from->state;
-    S.bonds.broken = from->broken;
-    S.bonds_changed();
-  }
-  integ->init(S, 0.0, *cfg.time.dt);
-  if (from) {
-    integ->restore_state(from->scalars, from->arrays);
-    S.rhs_evaluations = from->rhs;
-    S.broken_directed = from->broken_directed;
-    S.initiation_time = from->initiation;
+    S.restore({from->state, from->broken, from->rhs, from->broken_directed, from->initiation}, [&] {
+      integ->init(S, 0.0, *cfg.time.dt);
+      integ->restore_state(from->scalars, from->arrays);
+    });
     k = from->stop;
+  } else {
+    integ->init(S, 0.0, *cfg.time.dt);
   }
   Trace tr;
   const auto save = [&](size_t stop, long step, double t) {
     Saved s;
     s.stop = stop, s.step = step, s.t = t, s.rejected = integ->stats()["rejected_steps"].get<long>();
-    s.state = S.state, s.broken = S.bonds.broken;
+    s.state = S.state().y(), s.broken = S.bonds().broken;
     integ->save_state(s.scalars, s.arrays);
-    s.rhs = S.rhs_evaluations, s.broken_directed = S.broken_directed, s.initiation = S.initiation_time;
+    const Counters& n = S.counters();
+    s.rhs = n.rhs_evaluations, s.broken_directed = n.broken_directed, s.initiation = n.initiation_time;
     return s;
   };
-  if (record) S.after_step = [&](long step, double t, const double*, const double*) { tr.saved.push_back(save(k, step, t)); };
+  if (record) S.set_after_step([&](long step, double t, const double*, const double*) { tr.saved.push_back(save(k, step, t)); });
   for (; k < stops.size(); ++k) {
     integ->advance_to(stops[k]);
-    tr.at_stops.push_back(S.state);
+    tr.at_stops.push_back(S.state().y());
     if (record) tr.at_stop.push_back(save(k + 1, integ->steps(), integ->time()));
   }
-  tr.broken = S.bonds.broken;
+  tr.broken = S.bonds().broken;
   tr.stats = integ->stats();
   return tr;
 }

@@ -9,7 +9,7 @@
 //      -d(sum_j V_j W_j)/du_i (central differences; a hyperelastic model's defining property)
 //   4. fused: break_and_accelerate equals break_bonds, precompute, acceleration, and verlet_step
 //      (where offered) equals velocity Verlet's operations done in turn, bit for bit
-//   5. restore: a fresh set-up from the broken flags (bonds_changed, as a checkpoint's restore
+//   5. restore: a fresh set-up from the broken flags (System::set_broken, as a checkpoint's restore
 //      does) gives the forces, energies and stiffness of the model that broke them, bit for bit
 //   6. wave: a plane step front travels at the model's own wave_speed(E, rho) within 1%
 //   7. initiation: the framework times the crack's initiation from the bonds the model reports
@@ -95,11 +95,12 @@ const std::string kCracks = "[[crack]]\nfrom = [0.010, 0.0]\nto = [0.010, 0.006]
 // Breaks about one pair in `every` (both directions), then tells the model.
 void break_some(System& S, unsigned every, uint64_t seed) {
   std::mt19937_64 rng(seed);
-  BondFamily& B = S.bonds;
+  const BondFamily& B = S.bonds();
+  std::vector<uint8_t> broken = B.broken;
   for (size_t k = 0; k < B.size(); ++k)
-    if (!B.broken[k] && B.twin[k] != BondFamily::kNoTwin && B.twin[k] > k && rng() % every == 0)
-      B.broken[k] = B.broken[B.twin[k]] = 1;
-  S.bonds_changed();
+    if (!broken[k] && B.twin[k] != BondFamily::kNoTwin && B.twin[k] > k && rng() % every == 0)
+      broken[k] = broken[B.twin[k]] = 1;
+  S.set_broken(std::move(broken));
 }
 
 void random_u(System& S, double amplitude, uint64_t seed) {
@@ -127,7 +128,7 @@ Outcome momentum(const Model& model) {
   S.acceleration(0.0, S.u(), a.data());
   double fx = 0, fy = 0, scale = 0;
   for (size_t i = 0; i < S.n(); ++i) {
-    const double m = S.points.vol[i] * S.points.rho[i];
+    const double m = S.points().vol[i] * S.points().rho[i];
     fx += m * a[2 * i], fy += m * a[2 * i + 1], scale += m * std::hypot(a[2 * i], a[2 * i + 1]);
   }
   const double r = std::hypot(fx, fy) / scale;
@@ -140,7 +141,7 @@ Outcome twins(const Model& model) {
   Plate p = plate(model, false);
   p.extra = kCracks;
   System S(p.config());
-  const BondFamily& B = S.bonds;
+  const BondFamily& B = S.bonds();
   for (double amp = 1e-8; amp < 1e-3; amp *= 2) {
     random_u(S, amp, 3);
     S.damage();  // clears row_broke: from here it marks the rows this pass changes
@@ -180,15 +181,15 @@ Outcome energy_gradient(const Model& model) {
 std::string fused_break_force(const Plate& p) {
   System A(p.config()), B(p.config());
   for (System* S : {&A, &B}) break_some(*S, 11, 6), random_u(*S, 1e-5, 7);
-  RightHandSide& ma = *A.rhs_model;
-  RightHandSide& mb = *B.rhs_model;
+  RightHandSide& ma = A.model().rhs();
+  RightHandSide& mb = B.model().rhs();
   std::vector<double> a(2 * A.n()), b(2 * B.n());
   const size_t na = ma.break_bonds(A.u());
   if (ma.capabilities().precompute) ma.precompute(A.u());
   ma.acceleration(A.u(), a.data());
   const size_t nb = mb.break_and_accelerate(B.u(), b.data());
   if (na == 0) return "nothing broke";
-  if (na != nb || A.bonds.broken != B.bonds.broken) return "break_and_accelerate breaks other bonds";
+  if (na != nb || A.bonds().broken != B.bonds().broken) return "break_and_accelerate breaks other bonds";
   if (a != b) return "break_and_accelerate's force differs";
   return "";
 }
@@ -203,22 +204,22 @@ std::string fused_verlet(const Plate& p) {
     std::uniform_real_distribution<double> U(-1, 1);
     for (size_t k = 0; k < 2 * S->n(); ++k) S->v()[k] = 0.5 * U(rng);
   }
-  A.rhs_model->acceleration(A.u(), aA.data());
-  B.rhs_model->acceleration(B.u(), aB.data());
+  A.model().rhs().acceleration(A.u(), aA.data());
+  B.model().rhs().acceleration(B.u(), aB.data());
   const double k0 = 2e-8, h = 4e-8, k1 = 2e-8;
   RightHandSide::VerletStep st{A.u(), A.v(), aA.data(), k0, h, k1, true, WA.data()};
-  if (!A.rhs_model->verlet_step(st)) return "";  // not offered: nothing to compare
+  if (!A.model().rhs().verlet_step(st)) return "";  // not offered: nothing to compare
   double* u = B.u();
   double* v = B.v();
   for (size_t k = 0; k < 2 * B.n(); ++k) v[k] = v[k] + k0 * aB[k], u[k] = u[k] + h * v[k];
-  const size_t nb = B.rhs_model->break_bonds(u);
-  if (B.rhs_model->capabilities().precompute) B.rhs_model->precompute(u);
-  B.rhs_model->acceleration(u, aB.data());
+  const size_t nb = B.model().rhs().break_bonds(u);
+  if (B.model().rhs().capabilities().precompute) B.model().rhs().precompute(u);
+  B.model().rhs().acceleration(u, aB.data());
   for (size_t k = 0; k < 2 * B.n(); ++k) v[k] = v[k] + k1 * aB[k];
-  B.rhs_model->strain_energy_density(u, WB.data());
+  B.model().rhs().strain_energy_density(u, WB.data());
   if (st.nonfinite) return "verlet_step reports a non-finite state";
-  if (st.broken != nb || A.bonds.broken != B.bonds.broken) return "verlet_step breaks other bonds";
-  if (A.state != B.state || aA != aB || WA != WB) return "verlet_step's u, v, a or W differ";
+  if (st.broken != nb || A.bonds().broken != B.bonds().broken) return "verlet_step breaks other bonds";
+  if (A.state().y() != B.state().y() || aA != aB || WA != WB) return "verlet_step's u, v, a or W differ";
   return "";
 }
 
@@ -241,21 +242,20 @@ Outcome restore(const Model& model) {
     random_u(run, amp, 12);
     run.break_bonds(0.0, run.u());
   }
-  if (run.broken_directed == 0) return {false, "no bond broke"};
+  if (run.counters().broken_directed == 0) return {false, "no bond broke"};
   random_u(run, 1e-6, 13);
   System fresh(cfg);
-  fresh.state = run.state;
-  fresh.bonds.broken = run.bonds.broken;
-  fresh.bonds_changed();
+  fresh.state().y() = run.state().y();
+  fresh.set_broken(run.bonds().broken);
   std::vector<double> a1(2 * run.n()), a2(2 * run.n()), W1, W2, K1, K2;
   run.acceleration(0.0, run.u(), a1.data());
   fresh.acceleration(0.0, fresh.u(), a2.data());
   run.strain_energy_density(W1);
   fresh.strain_energy_density(W2);
-  run.rhs_model->stiffness_sum(K1);
-  fresh.rhs_model->stiffness_sum(K2);
+  run.model().rhs().stiffness_sum(K1);
+  fresh.model().rhs().stiffness_sum(K2);
   return {a1 == a2 && W1 == W2 && K1 == K2,
-          fmt::format("{} directed bonds broken by the model; forces {}, energies {}, stiffness {}", run.broken_directed,
+          fmt::format("{} directed bonds broken by the model; forces {}, energies {}, stiffness {}", run.counters().broken_directed,
                       a1 == a2 ? "equal" : "differ", W1 == W2 ? "equal" : "differ", K1 == K2 ? "equal" : "differ")};
 }
 
@@ -274,8 +274,8 @@ Outcome wave(const Model& model) {
   const double sigma = 1e6, E = 8e9, rho = 1000;
   p.extra = fmt::format("[[load]]\nkind = \"traction\"\nedge = \"bottom\"\ntraction = [0.0, {}]\n", sigma);
   System S(p.config());
-  const double c = S.rhs_model->wave_speed(E, rho), level = sigma / (rho * c) / 3;
-  const Points& P = S.points;
+  const double c = S.model().rhs().wave_speed(E, rho), level = sigma / (rho * c) / 3;
+  const Points& P = S.points();
   std::vector<uint32_t> probe[2];
   for (int r = 0; r < 2; ++r) {
     const int row = static_cast<int>((r == 0 ? 0.010 : 0.045) / p.dx);
@@ -283,7 +283,7 @@ Outcome wave(const Model& model) {
   }
   const double depth[2] = {P.y[probe[0][0]], P.y[probe[1][0]]};
   double arrival[2] = {-1, -1}, prev_t = 0, prev_v[2] = {0, 0};
-  S.after_step = [&](long, double t, const double*, const double* v) {
+  S.set_after_step([&](long, double t, const double*, const double* v) {
     for (int r = 0; r < 2; ++r) {
       double s = 0;
       for (uint32_t i : probe[r]) s += v[2 * i + 1];
@@ -292,7 +292,7 @@ Outcome wave(const Model& model) {
       prev_v[r] = s;
     }
     prev_t = t;
-  };
+  });
   register_builtin_plugins();
   const auto* vv_info = Registry<Integrator>::instance().find("velocity_verlet");
   auto vv = vv_info->make(default_params(vv_info->params));
@@ -316,20 +316,20 @@ Outcome initiation(const Model& model) {
   const auto nearest = [&](double x, double y) {
     size_t best = 0;
     for (size_t i = 0; i < S.n(); ++i)
-      if (std::hypot(S.points.x[i] - x, S.points.y[i] - y) < std::hypot(S.points.x[best] - x, S.points.y[best] - y))
+      if (std::hypot(S.points().x[i] - x, S.points().y[i] - y) < std::hypot(S.points().x[best] - x, S.points().y[best] - y))
         best = i;
     return best;
   };
   const size_t far = nearest(0.017, 0.012), close = nearest(0.0105, 0.0065);
   S.u()[2 * far] = 1e-4;  // a tenth of a spacing: every bond of the point breaks
   const size_t n_far = S.break_bonds(1.0, S.u());
-  const bool far_ok = n_far > 0 && !S.initiation_time;
+  const bool far_ok = n_far > 0 && !S.counters().initiation_time;
   S.u()[2 * close] = 1e-4;
   const size_t n_close = S.break_bonds(2.0, S.u());
-  const bool close_ok = n_close > 0 && S.initiation_time == 2.0;
-  return {S.near_tip[close] && !S.near_tip[far] && far_ok && close_ok,
+  const bool close_ok = n_close > 0 && S.counters().initiation_time == 2.0;
+  return {S.disc().near_tip()[close] && !S.disc().near_tip()[far] && far_ok && close_ok,
           fmt::format("{} bonds broken far from the tip: initiation {}; {} next to it: initiation at t = {}", n_far,
-                      far_ok ? "unset" : "set", n_close, S.initiation_time ? *S.initiation_time : -1.0)};
+                      far_ok ? "unset" : "set", n_close, S.counters().initiation_time ? *S.counters().initiation_time : -1.0)};
 }
 
 struct Check {

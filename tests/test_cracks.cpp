@@ -52,8 +52,8 @@ std::string crack(double x0, double y0, double x1, double y1) {
 double front_of(System& S, const Point2& end, const Point2& dir, const std::optional<Point2>& other) {
   const auto& c = S.config().cracks[0];
   const double level = S.config().output.tip_damage;
-  const std::vector<uint8_t> region = crack_region(S.points, S.damage(), level, c.from, c.to);
-  const auto f = damage_front(S.points, S.damage(), level, region, end, dir, other, S.horizon);
+  const std::vector<uint8_t> region = crack_region(S.points(), S.damage(), level, c.from, c.to);
+  const auto f = damage_front(S.points(), S.damage(), level, region, end, dir, other, S.horizon());
   REQUIRE(f.has_value());
   return f->distance;
 }

@@ -58,11 +58,11 @@ LineEnergy line_energy(const std::string& kernel, long m) {
   const double dx = 1e-3;
   const int nx = static_cast<int>(2 * m + 4), ny = static_cast<int>(2 * m + 3);
   System sys(load_experiment_text(plate(nx, ny, dx, m, kernel), "ce.toml"));
-  const BondFamily& B = sys.bonds;
-  const Points& P = sys.points;
+  const BondFamily& B = sys.bonds();
+  const Points& P = sys.points();
   const std::vector<double>& cv = test::bond_array(sys, "micromodulus_volume");
   const std::vector<double>& sc = test::bond_array(sys, "critical_stretch");
-  const double d = sys.horizon, h = P.thickness;
+  const double d = sys.horizon(), h = P.thickness;
   const double wc = 3 * kG0 / (2 * h * d * d * d);
   const double line = (nx / 2) * dx;
   LineEnergy e;
@@ -121,9 +121,9 @@ TEST_CASE("critical energy: constant kernel s_c = sqrt(3 G0/(h c0 d^3 |xi|)), so
   const double dx = 1e-3;
   const long m = 4;
   System sys(load_experiment_text(plate(11, 11, dx, m, "constant"), "ce.toml"));
-  const BondFamily& B = sys.bonds;
+  const BondFamily& B = sys.bonds();
   const std::vector<double>& sc = test::bond_array(sys, "critical_stretch");
-  const double d = sys.horizon, h = sys.points.thickness;
+  const double d = sys.horizon(), h = sys.points().thickness;
   // c0 of the constant kernel in closed form, 9 E / (pi h d^3) (docs/model.md sec. 2).
   const double c0 = 9 * kE / (std::numbers::pi * h * d * d * d);
   const double expect = std::sqrt(3 * kG0 / (h * c0 * d * d * d));  // s_c |xi|^(1/2)
@@ -148,8 +148,8 @@ TEST_CASE("critical energy: a fracture run dissipates at least the work its brok
   const double dx = 1e-3;
   const long m = 3;
   System sys(load_experiment_text(plate(12, 12, dx, m, "conical"), "ce.toml"));
-  const BondFamily& B = sys.bonds;
-  const Points& P = sys.points;
+  const BondFamily& B = sys.bonds();
+  const Points& P = sys.points();
   const std::vector<double>& cv = test::bond_array(sys, "micromodulus_volume");
   const std::vector<double>& sc = test::bond_array(sys, "critical_stretch");
   // A uniaxial stretch in y, released from rest, at twice the family's smallest s_c: the nearly

@@ -117,8 +117,8 @@ TEST_CASE("loads: a prescribed motion is followed exactly, a support stays put, 
     RunOptions opt;
     opt.quiet = true;
     opt.on_finish = [&](const System& S) {
-      state = S.state;
-      y = S.points.y;
+      state = S.state().y();
+      y = S.points().y;
     };
     const RunResult r = run_experiment(load_experiment_text(text, "loads.toml"), opt);
     REQUIRE(r.exit_code == kExitOk);
@@ -177,11 +177,11 @@ TEST_CASE("loads: a run with fracture dissipates at least the energy its broken 
   opt.on_finish = [&](const System& S) {
     const auto& cv = test::bond_array(S, "micromodulus_volume");
     const auto& s0 = test::bond_array(S, "critical_stretch");
-    const BondFamily& B = S.bonds;
+    const BondFamily& B = S.bonds();
     const System fresh(S.config());  // the pre-cracks alone
     for (size_t i = 0; i < S.n(); ++i)
       for (uint32_t k = B.offset[i]; k < B.offset[i + 1]; ++k)
-        if (B.broken[k] && !fresh.bonds.broken[k]) held += 0.25 * cv[k] * s0[k] * s0[k] * B.len[k] * S.points.vol[i], ++broken_pairs;
+        if (B.broken[k] && !fresh.bonds().broken[k]) held += 0.25 * cv[k] * s0[k] * s0[k] * B.len[k] * S.points().vol[i], ++broken_pairs;
   };
   const RunResult r = run_experiment(load_experiment_text(plate(loads, true, ""), "frac.toml"), opt);
   REQUIRE(r.exit_code == kExitOk);
@@ -248,7 +248,7 @@ TEST_CASE("loads: a pressure profile's total force is the profile's integral x t
                                 "pressure.toml"));
   std::vector<double> a(2 * S.n(), 0.0);
   S.acceleration(0.0, S.u(), a.data());  // u = 0: the bonds carry no force, a is the load's alone
-  const auto& P = S.points;
+  const auto& P = S.points();
   double Fx = 0, Fy = 0, outside = 0, at_5_25mm = 0;
   for (size_t i = 0; i < S.n(); ++i) {
     const double m = P.rho[i] * P.vol[i];
@@ -288,7 +288,7 @@ TEST_CASE("loads: a block on springs oscillates with omega = sqrt(k / rho), its 
   std::vector<double> state;
   RunOptions opt;
   opt.quiet = true;
-  opt.on_finish = [&](const System& S) { state = S.state; };
+  opt.on_finish = [&](const System& S) { state = S.state().y(); };
   const std::string text = spring_block(k, fmt::format("end = {}\nsafety = 0.25", end));
   const RunResult r = run_experiment(load_experiment_text(text, "springs.toml"), opt);
   REQUIRE_MESSAGE(r.exit_code == kExitOk, r.summary.value("message", std::string()));
@@ -346,9 +346,9 @@ TEST_CASE("loads: a spring enters the stable step (dt = sqrt(2 rho / (sum_j C_ij
   const double omega = 2.0 / (0.3 * dt_bonds), k = rho * omega * omega;
   const System S(load_experiment_text(spring_block(k, "end = 2.0e-6\nsafety = 1.0"), "springs.toml"));
   std::vector<double> ksum;
-  S.rhs_model->stiffness_sum(ksum);
+  S.model().rhs().stiffness_sum(ksum);
   double expect = std::numeric_limits<double>::infinity();
-  for (size_t i = 0; i < S.n(); ++i) expect = std::min(expect, std::sqrt(2 * S.points.rho[i] / (ksum[i] + 0.5 * k)));
+  for (size_t i = 0; i < S.n(); ++i) expect = std::min(expect, std::sqrt(2 * S.points().rho[i] / (ksum[i] + 0.5 * k)));
   CHECK(S.stable_dt() == expect);
   CHECK(S.stable_dt() < 2.0 / omega);
   CHECK(S.stable_dt() > 0.9 * 2.0 / omega);  // the springs dominate

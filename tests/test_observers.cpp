@@ -91,7 +91,7 @@ TEST_CASE("observers: the state-based dilatation field is tr eps for a homogeneo
   register_builtin_plugins();
   const ExperimentConfig cfg = load_experiment_text(kPlate, "observers.toml");
   System sys(cfg);
-  const std::vector<FieldSpec> fields = run_fields(*sys.rhs_model);
+  const std::vector<FieldSpec> fields = run_fields(sys.model().rhs());
   const FieldSpec* dil = nullptr;
   for (const auto& f : fields)
     if (f.name == "dilatation") dil = &f;
@@ -102,8 +102,8 @@ TEST_CASE("observers: the state-based dilatation field is tr eps for a homogeneo
   // eps beta V = 2 eps at every point (m = sum w |xi|^2 beta V), to round-off.
   const double eps = 1e-4;
   for (size_t i = 0; i < sys.n(); ++i) {
-    sys.u()[2 * i] = eps * (sys.points.x[i] - xc);
-    sys.u()[2 * i + 1] = eps * (sys.points.y[i] - yc);
+    sys.u()[2 * i] = eps * (sys.points().x[i] - xc);
+    sys.u()[2 * i + 1] = eps * (sys.points().y[i] - yc);
   }
   std::vector<double> theta;
   dil->compute(sys, theta);
@@ -112,9 +112,9 @@ TEST_CASE("observers: the state-based dilatation field is tr eps for a homogeneo
   // A uniaxial strain exx: theta = tr eps = exx at a point whose family is whole and symmetric
   // (the centre), to the bond extensions' second order in exx (a relative 1e-4 here).
   for (size_t i = 0; i < sys.n(); ++i) {
-    sys.u()[2 * i] = eps * (sys.points.x[i] - xc);
+    sys.u()[2 * i] = eps * (sys.points().x[i] - xc);
     sys.u()[2 * i + 1] = 0;
   }
   dil->compute(sys, theta);
-  CHECK(theta[sys.points.index(6, 6)] == doctest::Approx(eps).epsilon(1e-3));
+  CHECK(theta[sys.points().index(6, 6)] == doctest::Approx(eps).epsilon(1e-3));
 }

@@ -69,7 +69,7 @@ Outcome run_plate(const std::string& rhs_params, int threads) {
   integ->init(S, 0.0, *cfg.time.dt);
   integ->advance_to(cfg.time.end);
   omp_set_num_threads(saved);
-  return {S.state, S.bonds.broken, S.broken_directed};
+  return {S.state().y(), S.bonds().broken, S.counters().broken_directed};
 }
 
 // Bitwise equality of two double arrays (== would call -0 and +0 equal).
@@ -178,13 +178,13 @@ TEST_CASE("velocity Verlet: the step folded into the mixed pass equals kick, dri
       CHECK(samples == 10);
       CHECK(checked_finite);
       CHECK(energies_same);
-      CHECK(same_bits(A.state, B.state));
+      CHECK(same_bits(A.state().y(), B.state().y()));
       CHECK(same_bits(aA, aB));
-      CHECK(A.bonds.broken == B.bonds.broken);
-      CHECK(A.broken_directed == B.broken_directed);
-      CHECK(A.initiation_time == B.initiation_time);
-      if (fracture) CHECK(A.broken_directed > 100);
-      else CHECK(A.broken_directed == 0);
+      CHECK(A.bonds().broken == B.bonds().broken);
+      CHECK(A.counters().broken_directed == B.counters().broken_directed);
+      CHECK(A.counters().initiation_time == B.counters().initiation_time);
+      if (fracture) CHECK(A.counters().broken_directed > 100);
+      else CHECK(A.counters().broken_directed == 0);
       CHECK(same_bits(A.damage(), B.damage()));  // row by row against B's single full count
     }
   }
@@ -199,7 +199,7 @@ TEST_CASE("velocity Verlet: the fused step reports a NaN or Inf in the new u or 
     if (!isa_available(simd)) continue;
     CAPTURE(simd);
     const ExperimentConfig cfg = load_experiment_text(cracked_plate(fmt::format("simd = \"{}\"", simd)), "perf_plate.toml");
-    const int nx = System(cfg).points.nx;
+    const int nx = System(cfg).points().nx;
     // An inner point (its row in a group of like rows) and a corner (a single row).
     for (const size_t point : {static_cast<size_t>(10 * nx + nx / 2), size_t{0}}) {
       for (const int fault : {0, 1, 2}) {  // none; u = NaN; v at the edge of double range
@@ -212,7 +212,7 @@ TEST_CASE("velocity Verlet: the fused step reports a NaN or Inf in the new u or 
         if (fault == 2) S.v()[2 * point] = std::numeric_limits<double>::max();
         const double h = *cfg.time.dt;
         REQUIRE(S.fused_verlet_step(h, 0.5 * h, h, 0.5 * h, a.data()));
-        const bool scan_bad = std::any_of(S.state.begin(), S.state.end(), [](double x) { return !std::isfinite(x); });
+        const bool scan_bad = std::any_of(S.state().y().begin(), S.state().y().end(), [](double x) { return !std::isfinite(x); });
         CHECK(scan_bad == (fault != 0));
         if (fault == 2) CHECK(std::isfinite(S.u()[2 * point]));  // only v went bad
         CHECK(S.take_state_check() == (scan_bad ? System::StateCheck::nonfinite : System::StateCheck::finite));
@@ -233,7 +233,7 @@ TEST_CASE("twins: in mixed precision a bond and its twin break in the same pass;
       CAPTURE(fused);
       const ExperimentConfig cfg = load_experiment_text(cracked_plate("simd = \"" + simd + "\""), "perf_plate.toml");
       System S(cfg);
-      const BondFamily& B = S.bonds;
+      const BondFamily& B = S.bonds();
       // A uniform isotropic stretch at the median s0 (s0 varies ~1.7x over the graded plate) plus
       // displacement noise of 1% of s0 dx: about half the intact bonds exceed their s0, many of
       // them by little.
@@ -244,8 +244,8 @@ TEST_CASE("twins: in mixed precision a bond and its twin break in the same pass;
       std::mt19937 rng(7);
       std::uniform_real_distribution<double> noise(-1.0, 1.0);
       for (size_t i = 0; i < S.n(); ++i) {
-        S.u()[2 * i] = eps * (S.points.x[i] - 0.020) + 0.01 * eps * S.points.dx * noise(rng);
-        S.u()[2 * i + 1] = eps * (S.points.y[i] - 0.010) + 0.01 * eps * S.points.dx * noise(rng);
+        S.u()[2 * i] = eps * (S.points().x[i] - 0.020) + 0.01 * eps * S.points().dx * noise(rng);
+        S.u()[2 * i + 1] = eps * (S.points().y[i] - 0.010) + 0.01 * eps * S.points().dx * noise(rng);
       }
       const std::vector<uint8_t> before = B.broken;
       std::vector<double> a(2 * S.n());
@@ -262,7 +262,7 @@ TEST_CASE("twins: in mixed precision a bond and its twin break in the same pass;
       CHECK(newly > B.size() / 20);  // the field does break many bonds ...
       CHECK(newly < B.size() * 9 / 10);  // ... but not all: the threshold is exercised
       CHECK(mismatched == 0);
-      CHECK(S.broken_directed % 2 == 0);
+      CHECK(S.counters().broken_directed % 2 == 0);
       // kf is zero exactly where broken (the double copy the writers and energies use).
       size_t kf_wrong = 0;
       const std::vector<double>& kf = test::bond_array(S, "force_constant");
@@ -277,17 +277,17 @@ TEST_CASE("twins: in mixed precision a bond and its twin break in the same pass;
       // of u - u_c and of thr is about 1e-7 relative to the stretch).
       const ExperimentConfig cd = load_experiment_text(cracked_plate("precision = \"double\""), "perf_plate.toml");
       System D(cd);
-      std::copy(S.state.begin(), S.state.end(), D.state.begin());
+      std::copy(S.state().y().begin(), S.state().y().end(), D.state().y().begin());
       D.break_bonds(0.0, D.u());
       size_t differ = 0, unexplained = 0;
       for (size_t k = 0; k < B.size(); ++k) {
-        if (B.broken[k] == D.bonds.broken[k]) continue;
+        if (B.broken[k] == D.bonds().broken[k]) continue;
         ++differ;
         size_t i = 0;
         while (B.offset[i + 1] <= k) ++i;
         const uint32_t j = B.nbr[k];
-        const double ex = S.points.x[j] - S.points.x[i] + S.u()[2 * j] - S.u()[2 * i];
-        const double ey = S.points.y[j] - S.points.y[i] + S.u()[2 * j + 1] - S.u()[2 * i + 1];
+        const double ex = S.points().x[j] - S.points().x[i] + S.u()[2 * j] - S.u()[2 * i];
+        const double ey = S.points().y[j] - S.points().y[i] + S.u()[2 * j + 1] - S.u()[2 * i + 1];
         const double s = std::hypot(ex, ey) / B.len[k] - 1.0;
         unexplained += std::abs(s - s0[k]) > 1e-5 * s0[k];
       }
@@ -320,10 +320,10 @@ TEST_CASE("precision: rousseau_single in mixed precision matches an all-double r
     integ->init(S, 0.0, *cfg.time.dt);
     integ->advance_to(cfg.time.end);
     Run r;
-    r.initiation = S.initiation_time;
+    r.initiation = S.counters().initiation_time;
     r.steps = integ->steps();
     S.damage(r.damage);
-    r.broken = S.broken_directed;
+    r.broken = S.counters().broken_directed;
     return r;
   };
   const Run mixed = run("mixed");
@@ -356,9 +356,8 @@ TEST_CASE("energy: the mixed strain energy density matches the double one to 1e-
   const Outcome moved = run_plate("precision = \"double\"", 2);  // a deformed, cracked state
   const auto density = [&](const std::string& params) {
     System S(load_experiment_text(cracked_plate(params), "perf_plate.toml"));
-    S.state = moved.state;
-    S.bonds.broken = moved.broken;
-    S.bonds_changed();
+    S.state().y() = moved.state;
+    S.set_broken(moved.broken);
     std::vector<double> W;
     S.strain_energy_density(W);
     return W;

@@ -173,9 +173,9 @@ TEST_CASE("plugins: power_law through an experiment file: the schema checks the 
     System S(cfg);
     REQUIRE(S.n() == 40);
     for (size_t i = 0; i < S.n(); ++i) {
-      const double t = S.points.y[i] / 0.004;
-      CHECK(S.points.E[i] == doctest::Approx(3.811e9 + (11.13e9 - 3.811e9) * t * t).epsilon(1e-14));
-      CHECK(S.points.rho[i] == doctest::Approx(948.0 + (1812.0 - 948.0) * t * t).epsilon(1e-14));
+      const double t = S.points().y[i] / 0.004;
+      CHECK(S.points().E[i] == doctest::Approx(3.811e9 + (11.13e9 - 3.811e9) * t * t).epsilon(1e-14));
+      CHECK(S.points().rho[i] == doctest::Approx(948.0 + (1812.0 - 948.0) * t * t).epsilon(1e-14));
     }
   }
   SUBCASE("exponent 0 is refused by the declared exclusive minimum, naming line and key") {

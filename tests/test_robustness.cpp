@@ -613,9 +613,9 @@ TEST_CASE("checkpoints: every registered observer survives save and restore") {
     for (auto& o : L.observers) L.ctx->observers.push_back(o.get());
     L.ctx->t_run0 = std::chrono::steady_clock::now();
     RunContext* c = L.ctx.get();
-    L.sys->after_step = [c](long step, double t, const double*, const double*) {
+    L.sys->set_after_step([c](long step, double t, const double*, const double*) {
       for (Observer* o : c->observers) o->step(*c, step, t);
-    };
+    });
     return L;
   };
   Live A = make(false);
@@ -629,17 +629,16 @@ TEST_CASE("checkpoints: every registered observer survives save and restore") {
     A.integ->advance_to(s.t);
     for (Observer* o : A.ctx->observers) o->sample(*A.ctx, s);
   }
-  REQUIRE(A.sys->broken_directed > 0);
+  REQUIRE(A.sys->counters().broken_directed > 0);
   const Checkpoint ck = save_checkpoint(*A.ctx);
 
   Live B = make(true);
-  B.sys->state = ck.get<double>("state");
-  B.sys->bonds.broken = ck.get<uint8_t>("broken");
-  B.sys->bonds_changed();
-  B.integ->init(*B.sys, 0.0, *cfg.time.dt);
-  B.integ->restore_state(ck.meta.at("integrator_state"), ck.get<double>("integrator"));
-  B.sys->rhs_evaluations = ck.meta.at("rhs_evaluations").get<long>();
-  B.sys->broken_directed = ck.meta.at("broken_directed").get<size_t>();
+  const SavedSystem kept{ck.get<double>("state"), ck.get<uint8_t>("broken"), ck.meta.at("rhs_evaluations").get<long>(),
+                         ck.meta.at("broken_directed").get<size_t>(), opt_of(ck.meta.at("initiation_time"))};
+  B.sys->restore(kept, [&] {
+    B.integ->init(*B.sys, 0.0, *cfg.time.dt);
+    B.integ->restore_state(ck.meta.at("integrator_state"), ck.get<double>("integrator"));
+  });
   B.ctx->stop_index = ck.meta.at("stop_index").get<size_t>();
   restore_observers(*B.ctx, ck);
   for (Observer* o : B.ctx->observers) o->start(*B.ctx);

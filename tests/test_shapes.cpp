@@ -82,9 +82,9 @@ TEST_CASE("shapes: a rectangle given as a polygon gives the grid rectangle's poi
   RunOptions opt;
   opt.quiet = true;
   std::vector<double> xr, xp;
-  opt.on_finish = [&](const System& S) { xr = S.points.x; };
+  opt.on_finish = [&](const System& S) { xr = S.points().x; };
   const RunResult a = run_experiment(load(rect), opt);
-  opt.on_finish = [&](const System& S) { xp = S.points.x; };
+  opt.on_finish = [&](const System& S) { xp = S.points().x; };
   const RunResult b = run_experiment(load(poly), opt);
   REQUIRE(a.exit_code == kExitOk);
   REQUIRE(b.exit_code == kExitOk);
@@ -135,7 +135,7 @@ TEST_CASE("shapes: cut volumes add up to the exact area within 1e-3 at 20 points
 static double plane_wave_speed(const std::string& geometry) {
   const double dx = 1e-3, sigma = 1e6, E = 8e9, rho = 1000, c = std::sqrt(9 * E / (8 * rho));
   System sys(load(scene(geometry, dx, fmt::format("[[load]]\nkind = \"traction\"\nedge = \"bottom\"\ntraction = [0.0, {}]\n", sigma))));
-  const Points& P = sys.points;
+  const Points& P = sys.points();
   const double depth[2] = {0.0105, 0.0355};
   std::vector<uint32_t> probe[2];
   for (size_t i = 0; i < P.n; ++i)
@@ -152,14 +152,14 @@ static double plane_wave_speed(const std::string& geometry) {
     return s / static_cast<double>(probe[r].size());
   };
   double arrival[2] = {-1, -1}, prev_t = 0, prev_v[2] = {0, 0};
-  sys.after_step = [&](long, double t, const double*, const double*) {
+  sys.set_after_step([&](long, double t, const double*, const double*) {
     for (int r = 0; r < 2; ++r) {
       const double v = mean_vy(r);
       if (arrival[r] < 0 && v >= 0.5 * plateau) arrival[r] = prev_t + (t - prev_t) * (0.5 * plateau - prev_v[r]) / (v - prev_v[r]);
       prev_v[r] = v;
     }
     prev_t = t;
-  };
+  });
   const auto* info = Registry<Integrator>::instance().find("velocity_verlet");
   auto vv = info->make(default_params(info->params));
   vv->init(sys, 0.0, 0.5 * sys.stable_dt());
@@ -192,11 +192,11 @@ TEST_CASE("shapes: on a disk, a region traction's force is traction x arc length
   {
     System S(cfg);
     double scale = 0;
-    const std::vector<uint32_t> idx = region_boundary({S.points, cfg, cfg.loads[0], "load[0]"}, scale);
+    const std::vector<uint32_t> idx = region_boundary({S.points(), cfg, cfg.loads[0], "load[0]"}, scale);
     double vol = 0;
     for (uint32_t i : idx) {
-      vol += S.points.vol[i];
-      CHECK(S.points.y[i] > 0.015 - 1e-12);
+      vol += S.points().vol[i];
+      CHECK(S.points().y[i] > 0.015 - 1e-12);
     }
     const double arc = 2 * std::numbers::pi * R / 3;
     MESSAGE(fmt::format("cap: {} boundary points, force per unit traction {:.6e} m^2, arc x h {:.6e} m^2", idx.size(), vol * scale,
@@ -230,7 +230,7 @@ TEST_CASE("shapes: regions pick no_fail points and materials (later wins, graded
       "[[no_fail]]\nregion = \"spot\"\n",
       true);
   System S(load(text));
-  const Points& P = S.points;
+  const Points& P = S.points();
   size_t layer = 0, spot = 0, rest = 0;
   for (size_t i = 0; i < P.n; ++i) {
     const bool in_spot = std::hypot(P.x[i] - 0.015, P.y[i] - 0.008) <= 0.0015;
@@ -238,7 +238,7 @@ TEST_CASE("shapes: regions pick no_fail points and materials (later wins, graded
     if (in_spot) {
       ++spot;
       CHECK(P.E[i] == 20.0e9);
-      for (uint32_t k = S.bonds.offset[i]; k < S.bonds.offset[i + 1]; ++k) CHECK(S.bonds.breakable[k] == 0);
+      for (uint32_t k = S.bonds().offset[i]; k < S.bonds().offset[i + 1]; ++k) CHECK(S.bonds().breakable[k] == 0);
     } else if (in_layer) {
       ++layer;
       const double t = (P.y[i] - 0.006) / 0.004;  // linear law over the region's box

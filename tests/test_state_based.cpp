@@ -117,16 +117,16 @@ static double hooke_ratio(const Plate& p, double exx, double eyy, double exy) {
   System sys(p.config());
   const double xc = 0.5 * p.length, yc = 0.5 * p.width;
   for (size_t i = 0; i < sys.n(); ++i) {
-    const double X = sys.points.x[i] - xc, Y = sys.points.y[i] - yc;
+    const double X = sys.points().x[i] - xc, Y = sys.points().y[i] - yc;
     sys.u()[2 * i] = exx * X + exy * Y;
     sys.u()[2 * i + 1] = exy * X + eyy * Y;
   }
   std::vector<double> W;
   sys.strain_energy_density(W);
-  const int n = sys.points.nx;
+  const int n = sys.points().nx;
   const double tr = exx + eyy, dxx = exx - 0.5 * tr, dyy = eyy - 0.5 * tr;
   const double hooke = 0.5 * p.bulk2d() * tr * tr + p.shear() * (dxx * dxx + dyy * dyy + 2 * exy * exy);
-  return W[sys.points.index(n / 2, n / 2)] / hooke;
+  return W[sys.points().index(n / 2, n / 2)] / hooke;
 }
 
 TEST_CASE("state-based Hooke: a homogeneous strain gives k' (tr eps)^2 / 2 + mu |dev eps|^2 within 1% (m = 8)") {
@@ -178,8 +178,8 @@ static double lps_fracture_ratio(const Plate& base) {
   p.length = nx * p.dx;
   p.width = ny * p.dx;
   System sys(p.config());
-  const BondFamily& B = sys.bonds;
-  const Points& P = sys.points;
+  const BondFamily& B = sys.bonds();
+  const Points& P = sys.points();
   const std::vector<double>& om = test::bond_array(sys, "influence_volume");
   const std::vector<double>& mu = test::bond_array(sys, "shear_modulus");
   const std::vector<double>& s0 = test::bond_array(sys, "critical_stretch");
@@ -265,7 +265,7 @@ static double plane_wave_speed(const Plate& base, double c_ref, double* late, lo
   p.extra = fmt::format("[[load]]\nkind = \"traction\"\nedge = \"bottom\"\ntraction = [0.0, {}]\n", sigma);
   System sys(p.config());
   const double plateau = sigma / (p.rho * c_ref);
-  const Points& P = sys.points;
+  const Points& P = sys.points();
   const double depth_want[2] = {0.010, 0.045};
   std::vector<uint32_t> probe[2];
   for (int r = 0; r < 2; ++r) {
@@ -282,7 +282,7 @@ static double plane_wave_speed(const Plate& base, double c_ref, double* late, lo
     return s / static_cast<double>(probe[r].size());
   };
   double arrival[2] = {-1, -1}, prev_t = 0, prev_v[2] = {0, 0};
-  sys.after_step = [&](long, double t, const double*, const double*) {
+  sys.set_after_step([&](long, double t, const double*, const double*) {
     for (int r = 0; r < 2; ++r) {
       const double v = mean_vy(r);
       if (arrival[r] < 0 && v >= 0.5 * plateau)
@@ -290,7 +290,7 @@ static double plane_wave_speed(const Plate& base, double c_ref, double* late, lo
       prev_v[r] = v;
     }
     prev_t = t;
-  };
+  });
   auto vv = make_verlet();
   vv->init(sys, 0.0, 0.5 * sys.stable_dt());
   vv->advance_to(t_end);
@@ -363,18 +363,19 @@ TEST_CASE("state-based momentum: sum V rho a = 0 and no net moment (graded plate
     p.precision = precision;
     p.extra = "[[crack]]\nfrom = [0.015, 0.0]\nto = [0.015, 0.008]\n[[crack]]\nfrom = [0.004, 0.013]\nto = [0.022, 0.017]\n";
     System sys(p.config());
-    REQUIRE(sys.precrack_bonds > 0);
-    BondFamily& B = sys.bonds;
+    REQUIRE(sys.disc().precrack_bonds() > 0);
+    const BondFamily& B = sys.bonds();
+    std::vector<uint8_t> broken = B.broken;
     std::mt19937_64 rng(12345);
     for (size_t k = 0; k < B.size(); ++k)
-      if (!B.broken[k] && rng() % 7 == 0)
-        for (uint32_t kk : {static_cast<uint32_t>(k), B.twin[k]}) B.broken[kk] = 1;
-    sys.bonds_changed();
+      if (!broken[k] && rng() % 7 == 0)
+        for (uint32_t kk : {static_cast<uint32_t>(k), B.twin[k]}) broken[kk] = 1;
+    sys.set_broken(std::move(broken));
     std::uniform_real_distribution<double> U(-1, 1);
-    for (double& u : sys.state) u = 2e-5 * U(rng);
+    for (double& u : sys.state().y()) u = 2e-5 * U(rng);
     std::vector<double> a(2 * sys.n());
     sys.acceleration(0.0, sys.u(), a.data());
-    const Points& P = sys.points;
+    const Points& P = sys.points();
     double fx = 0, fy = 0, scale = 0, torque = 0, tscale = 0;
     for (size_t i = 0; i < sys.n(); ++i) {
       const double m = P.vol[i] * P.rho[i];
@@ -407,10 +408,10 @@ TEST_CASE("state-based breaking: a uniform expansion just below s0 breaks nothin
   for (double s : s0s) REQUIRE(within(s, s0, 1e-14));
   for (double f : {1 - 1e-6, 1 + 1e-6}) {
     for (size_t i = 0; i < sys.n(); ++i) {
-      sys.u()[2 * i] = f * s0 * sys.points.x[i];
-      sys.u()[2 * i + 1] = f * s0 * sys.points.y[i];
+      sys.u()[2 * i] = f * s0 * sys.points().x[i];
+      sys.u()[2 * i + 1] = f * s0 * sys.points().y[i];
     }
-    CHECK(sys.break_bonds(0.0, sys.u()) == (f < 1 ? 0u : sys.bonds.size()));
+    CHECK(sys.break_bonds(0.0, sys.u()) == (f < 1 ? 0u : sys.bonds().size()));
   }
   std::vector<double> a(2 * sys.n());
   sys.acceleration(0.0, sys.u(), a.data());  // every bond broken: no force anywhere
@@ -435,7 +436,7 @@ TEST_CASE("state-based velocity Verlet: KE + SE within 1e-4 over 10000 steps at 
   p.nu = 0.25;
   p.fracture = false;
   System sys(p.config());
-  const Points& P = sys.points;
+  const Points& P = sys.points();
   const double L = P.nx * P.dx;
   for (size_t i = 0; i < sys.n(); ++i) sys.u()[2 * i] = 1e-4 * P.dx * std::cos(kPi * P.x[i] / L);
   const double dts = sys.stable_dt();
@@ -448,13 +449,13 @@ TEST_CASE("state-based velocity Verlet: KE + SE within 1e-4 over 10000 steps at 
   const long steps = 10000;
   const double e0 = total_energy(sys);
   double worst = 0;
-  sys.after_step = [&](long step, double, const double*, const double*) {
+  sys.set_after_step([&](long step, double, const double*, const double*) {
     if (step % 10 == 0) worst = std::max(worst, std::abs(total_energy(sys) - e0) / e0);
-  };
+  });
   auto vv = make_verlet();
   vv->init(sys, 0.0, h);
   vv->advance_to(static_cast<double>(steps) * h);
-  sys.after_step = nullptr;
+  sys.set_after_step(nullptr);
   CHECK(vv->steps() == steps);
   MESSAGE(fmt::format("state-based velocity Verlet, 200 x 20 mm bar, 10000 steps: max |E - E0|/E0 = {:.3e}", worst));
   CHECK(worst < 1e-4);
@@ -466,20 +467,20 @@ namespace {
 bool blows_up(System& sys, double dt, long steps) {
   std::mt19937_64 rng(99);
   std::uniform_real_distribution<double> U(-1, 1);
-  std::fill(sys.state.begin(), sys.state.end(), 0.0);
+  std::fill(sys.state().y().begin(), sys.state().y().end(), 0.0);
   for (size_t k = 0; k < 2 * sys.n(); ++k) sys.u()[k] = 1e-9 * U(rng);
   const double e0 = total_energy(sys);
   bool over = false;
-  sys.after_step = [&](long, double, const double*, const double*) {
+  sys.set_after_step([&](long, double, const double*, const double*) {
     if (over) return;
     const double e = total_energy(sys);
     if (!std::isfinite(e) || e > 1e8 * e0) over = true;
-  };
+  });
   auto vv = make_verlet();
   vv->init(sys, 0.0, dt);
   for (long done = 0; done < steps && !over; done += 100)
     vv->advance_to(static_cast<double>(std::min(steps, done + 100)) * dt);
-  sys.after_step = nullptr;
+  sys.set_after_step(nullptr);
   return over;
 }
 }  // namespace
@@ -580,7 +581,7 @@ RunResult small_fracture_run(int threads, const std::string& simd, const std::st
   vv->init(sys, 0.0, h);
   vv->advance_to(400 * h);
   omp_set_num_threads(saved);
-  return {sys.state, sys.bonds.broken, sys.broken_directed};
+  return {sys.state().y(), sys.bonds().broken, sys.counters().broken_directed};
 }
 }  // namespace
 
@@ -673,7 +674,7 @@ std::vector<double> sb_wave_run(const std::string& method, double T, long steps)
   System S(cfg);
   const double xc = 0.011, yc = 0.013, w = 3.0e-3, A = 1.0e-6;
   for (size_t i = 0; i < S.n(); ++i) {
-    const double dx = S.points.x[i] - xc, dy = S.points.y[i] - yc;
+    const double dx = S.points().x[i] - xc, dy = S.points().y[i] - yc;
     const double g = A * std::exp(-(dx * dx + dy * dy) / (2 * w * w)) / w;
     S.u()[2 * i] = g * dx;
     S.u()[2 * i + 1] = g * dy;
@@ -708,7 +709,7 @@ TEST_CASE("state-based ARKODE: a fourth-order table converges at order 4, so eve
 }
 
 TEST_CASE("state-based restore: a fresh set-up from the broken flags gives the same forces bit for bit") {
-  // A checkpoint's restore writes `broken` into a freshly built System and calls bonds_changed():
+  // A checkpoint's restore writes `broken` into a freshly built System through System::set_broken():
   // the model must rebuild exactly what the running one holds (its weighted volume counts every
   // bond of the family, its N the intact ones), or a resumed run would differ.
   Plate p = graded_fracture_plate(0.030);
@@ -720,15 +721,14 @@ TEST_CASE("state-based restore: a fresh set-up from the broken flags gives the s
   const double h = 0.5 * run.stable_dt();
   vv->init(run, 0.0, h);
   vv->advance_to(300 * h);
-  REQUIRE(run.broken_directed > 0);
+  REQUIRE(run.counters().broken_directed > 0);
   System fresh(cfg);
-  fresh.state = run.state;
-  fresh.bonds.broken = run.bonds.broken;
-  fresh.bonds_changed();
+  fresh.state().y() = run.state().y();
+  fresh.set_broken(run.bonds().broken);
   std::vector<double> a1(2 * run.n()), a2(2 * run.n());
   run.acceleration(300 * h, run.u(), a1.data());
   fresh.acceleration(300 * h, fresh.u(), a2.data());
-  MESSAGE(fmt::format("{} directed bonds broken before the restore", run.broken_directed));
+  MESSAGE(fmt::format("{} directed bonds broken before the restore", run.counters().broken_directed));
   CHECK(a1 == a2);
   std::vector<double> W1, W2;
   run.strain_energy_density(W1);
@@ -753,10 +753,11 @@ TEST_CASE("state-based force is minus the gradient of the energy (graded, plane 
   System sys(p.config());
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<double> U(-1, 1);
-  BondFamily& B = sys.bonds;
+  const BondFamily& B = sys.bonds();
+  std::vector<uint8_t> broken = B.broken;
   for (size_t k = 0; k < B.size(); ++k)
-    if (!B.broken[k] && rng() % 9 == 0) B.broken[k] = B.broken[B.twin[k]] = 1;
-  sys.bonds_changed();
+    if (!broken[k] && rng() % 9 == 0) broken[k] = broken[B.twin[k]] = 1;
+  sys.set_broken(std::move(broken));
   for (size_t k = 0; k < 2 * sys.n(); ++k) sys.u()[k] = 1e-6 * U(rng);
   std::vector<double> a(2 * sys.n());
   sys.acceleration(0.0, sys.u(), a.data());

@@ -24,7 +24,7 @@ namespace fs = std::filesystem;
 // A per-bond array the right-hand side derives (RightHandSide::bond_array), which must exist.
 template <class Sys>
 const std::vector<double>& bond_array(const Sys& S, const std::string& name) {
-  const std::vector<double>* a = S.rhs_model->bond_array(name);
+  const std::vector<double>* a = S.model().rhs().bond_array(name);
   if (!a) throw std::runtime_error("the right-hand side has no bond array '" + name + "'");
   return *a;
 }
@@ -36,9 +36,9 @@ template <class Sys>
 double energy_gradient_error(Sys& S, const std::vector<double>& a, const std::vector<size_t>& points, double h = 1e-9) {
   std::vector<double> W(S.n());
   const auto energy = [&] {
-    S.rhs_model->strain_energy_density(S.u(), W.data());
+    S.model().rhs().strain_energy_density(S.u(), W.data());
     double e = 0;
-    for (size_t i = 0; i < S.n(); ++i) e += W[i] * S.points.vol[i];
+    for (size_t i = 0; i < S.n(); ++i) e += W[i] * S.points().vol[i];
     return e;
   };
   double worst = 0;
@@ -51,7 +51,7 @@ double energy_gradient_error(Sys& S, const std::vector<double>& a, const std::ve
       S.u()[k] = u0 - h;
       const double em = energy();
       S.u()[k] = u0;
-      const double F = -(ep - em) / (2 * h), Fm = a[k] * S.points.rho[q] * S.points.vol[q];
+      const double F = -(ep - em) / (2 * h), Fm = a[k] * S.points().rho[q] * S.points().vol[q];
       worst = std::max(worst, std::abs(F - Fm) / std::abs(Fm));
     }
   return worst;

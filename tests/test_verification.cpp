@@ -85,13 +85,13 @@ std::unique_ptr<Integrator> make_verlet() {
   return info->make(default_params(info->params));
 }
 
-// `steps` velocity-Verlet steps of size h from t = 0, with sys.after_step as the caller set it
+// `steps` velocity-Verlet steps of size h from t = 0, with the after-step hook as the caller set it
 // (cleared afterwards); returns the steps taken.
 long run_verlet(System& sys, double h, long steps) {
   auto vv = make_verlet();
   vv->init(sys, 0.0, h);
   vv->advance_to(static_cast<double>(steps) * h);
-  sys.after_step = nullptr;
+  sys.set_after_step(nullptr);
   return vv->steps();
 }
 
@@ -165,12 +165,12 @@ static double energy_density_ratio(const std::string& kernel, long m) {
   const double s = 1e-4;
   const double xc = 0.5 * p.length, yc = 0.5 * p.width;
   for (size_t i = 0; i < sys.n(); ++i) {
-    sys.u()[2 * i] = s * (sys.points.x[i] - xc);
-    sys.u()[2 * i + 1] = s * (sys.points.y[i] - yc);
+    sys.u()[2 * i] = s * (sys.points().x[i] - xc);
+    sys.u()[2 * i + 1] = s * (sys.points().y[i] - yc);
   }
   std::vector<double> W;
   sys.strain_energy_density(W);
-  const size_t c = sys.points.index(n / 2, n / 2);
+  const size_t c = sys.points().index(n / 2, n / 2);
   return W[c] / (p.E * s * s / (1 - kPoisson2D));
 }
 
@@ -205,8 +205,8 @@ static double fracture_energy_ratio(const std::string& kernel, long m) {
   p.length = nx * p.dx;
   p.width = ny * p.dx;
   System sys(p.config());
-  const BondFamily& B = sys.bonds;
-  const Points& P = sys.points;
+  const BondFamily& B = sys.bonds();
+  const Points& P = sys.points();
   const std::vector<double>& cv = test::bond_array(sys, "micromodulus_volume");
   const std::vector<double>& s0 = test::bond_array(sys, "critical_stretch");
   const double line = (nx / 2) * p.dx;
@@ -256,7 +256,7 @@ static double plane_wave_speed_ratio(double dx, long m) {
   System sys(p.config());
   const double c = std::sqrt(9 * p.E / (8 * p.rho));
   const double plateau = sigma / (p.rho * c);
-  const Points& P = sys.points;
+  const Points& P = sys.points();
 
   const double depth_want[2] = {0.010, 0.045};
   std::vector<uint32_t> probe[2];
@@ -277,7 +277,7 @@ static double plane_wave_speed_ratio(double dx, long m) {
     return s / static_cast<double>(probe[r].size());
   };
   double arrival[2] = {-1, -1}, prev_t = 0, prev_v[2] = {0, 0};
-  sys.after_step = [&](long, double t, const double*, const double*) {
+  sys.set_after_step([&](long, double t, const double*, const double*) {
     for (int r = 0; r < 2; ++r) {
       const double v = mean_vy(r);
       if (arrival[r] < 0 && v >= 0.5 * plateau)
@@ -285,7 +285,7 @@ static double plane_wave_speed_ratio(double dx, long m) {
       prev_v[r] = v;
     }
     prev_t = t;
-  };
+  });
   auto vv = make_verlet();
   vv->init(sys, 0.0, 0.5 * sys.stable_dt());
   vv->advance_to(t_end);
@@ -330,26 +330,27 @@ TEST_CASE("momentum: sum_i V_i rho_i a_i = 0 with no load (graded plate, cracks,
       "[[crack]]\nfrom = [0.004, 0.013]\nto = [0.022, 0.017]\n"
       "[model.bond_based]\nprecision = \"" + precision + "\"\n";
   System sys(p.config());
-  REQUIRE(sys.precrack_bonds > 0);
-  BondFamily& B = sys.bonds;
+  REQUIRE(sys.disc().precrack_bonds() > 0);
+  const BondFamily& B = sys.bonds();
+  std::vector<uint8_t> broken = B.broken;
   // The first crack's tip (15, 8) mm lies on the diagonal bonds of the cells around it, where
   // the crossing test is decided by round-off: a pre-crack must still remove both directions.
-  for (size_t k = 0; k < B.size(); ++k) REQUIRE(B.broken[k] == B.broken[B.twin[k]]);
+  for (size_t k = 0; k < B.size(); ++k) REQUIRE(broken[k] == broken[B.twin[k]]);
   std::mt19937_64 rng(12345);
   // Break one bond in seven by hand, with its twin, as the breaking step does.
   size_t by_hand = 0;
   for (size_t k = 0; k < B.size(); ++k)
-    if (!B.broken[k] && rng() % 7 == 0) {
-      for (uint32_t kk : {static_cast<uint32_t>(k), B.twin[k]}) B.broken[kk] = 1;
+    if (!broken[k] && rng() % 7 == 0) {
+      for (uint32_t kk : {static_cast<uint32_t>(k), B.twin[k]}) broken[kk] = 1;
       ++by_hand;
     }
   REQUIRE(by_hand > 0);
-  sys.bonds_changed();
+  sys.set_broken(std::move(broken));
   std::uniform_real_distribution<double> U(-1, 1);
-  for (double& u : sys.state) u = 2e-5 * U(rng);  // stretches up to a few percent
+  for (double& u : sys.state().y()) u = 2e-5 * U(rng);  // stretches up to a few percent
   std::vector<double> a(2 * sys.n());
   sys.acceleration(0.0, sys.u(), a.data());
-  const Points& P = sys.points;
+  const Points& P = sys.points();
   double fx = 0, fy = 0, scale = 0, torque = 0, tscale = 0;
   for (size_t i = 0; i < sys.n(); ++i) {
     const double m = P.vol[i] * P.rho[i];
@@ -378,8 +379,8 @@ TEST_CASE("breaking: no bond breaks below s0; a bond just above s0 breaks with i
   p.dx = 1e-3;
   p.m = 3;
   System sys(p.config());
-  BondFamily& B = sys.bonds;
-  const Points& P = sys.points;
+  const BondFamily& B = sys.bonds();
+  const Points& P = sys.points();
   const std::vector<double>& s0s = test::bond_array(sys, "critical_stretch");
   const std::vector<double>& kf = test::bond_array(sys, "force_constant");
   const double s0 = s0s[0];
@@ -406,7 +407,7 @@ TEST_CASE("breaking: no bond breaks below s0; a bond just above s0 breaks with i
     REQUIRE(B.nbr[kt] == pi);
     const double len = B.len[k];
     auto pull = [&](double stretch) {
-      std::fill(sys.state.begin(), sys.state.end(), 0.0);
+      std::fill(sys.state().y().begin(), sys.state().y().end(), 0.0);
       sys.u()[2 * qi] = stretch * len;
     };
     std::vector<double> a(2 * sys.n());
@@ -423,12 +424,12 @@ TEST_CASE("breaking: no bond breaks below s0; a bond just above s0 breaks with i
     CHECK(B.broken[kt] == 1);
     CHECK(kf[k] == 0.0);
     CHECK(kf[kt] == 0.0);
-    CHECK(sys.broken_directed == 2);
+    CHECK(sys.counters().broken_directed == 2);
     size_t nbroken = 0;
     for (uint8_t b : B.broken) nbroken += b;
     CHECK(nbroken == 2);
     CHECK(sys.break_bonds(2.0, sys.u()) == 0);  // once
-    CHECK(sys.broken_directed == 2);
+    CHECK(sys.counters().broken_directed == 2);
 
     pull(-0.5 * s0);  // compressed: a broken bond stays broken and carries nothing
     CHECK(sys.break_bonds(3.0, sys.u()) == 0);
@@ -439,7 +440,7 @@ TEST_CASE("breaking: no bond breaks below s0; a bond just above s0 breaks with i
     pull(0.0);
     CHECK(sys.break_bonds(4.0, sys.u()) == 0);
     CHECK(B.broken[k] == 1);
-    CHECK(sys.broken_directed == 2);
+    CHECK(sys.counters().broken_directed == 2);
   }
 }
 
@@ -461,8 +462,8 @@ static bool crosses(double px, double py, double qx, double qy, double ax, doubl
 static std::set<std::pair<uint32_t, uint32_t>> removed(const System& s) {
   std::set<std::pair<uint32_t, uint32_t>> out;
   for (size_t i = 0; i < s.n(); ++i)
-    for (uint32_t k = s.bonds.offset[i]; k < s.bonds.offset[i + 1]; ++k)
-      if (s.bonds.broken[k]) out.insert({static_cast<uint32_t>(i), s.bonds.nbr[k]});
+    for (uint32_t k = s.bonds().offset[i]; k < s.bonds().offset[i + 1]; ++k)
+      if (s.bonds().broken[k]) out.insert({static_cast<uint32_t>(i), s.bonds().nbr[k]});
   return out;
 }
 
@@ -487,9 +488,9 @@ TEST_CASE("pre-cracks: an 8 x 8 grid, m = 2, crack x = 4 from y = 0 to 4 removes
   p.extra = "[[crack]]\nfrom = [4.0, 0.0]\nto = [4.0, 4.0]\n";
   System sys(p.config());
   CHECK(sys.n() == 64);
-  CHECK(sys.precrack_bonds == 40);
+  CHECK(sys.disc().precrack_bonds() == 40);
   std::set<std::pair<uint32_t, uint32_t>> expect;
-  const Points& P = sys.points;
+  const Points& P = sys.points();
   for (size_t i = 0; i < sys.n(); ++i)
     for (size_t j = 0; j < sys.n(); ++j) {
       const double ex = P.x[j] - P.x[i], ey = P.y[j] - P.y[i];
@@ -521,16 +522,18 @@ TEST_CASE("breaking: two points brought onto each other give finite forces, zero
       MESSAGE(simd << ": not on this CPU, skipped");
       continue;
     }
-    const Points& P = sys->points;
-    BondFamily& B = sys->bonds;
+    const Points& P = sys->points();
+    const BondFamily& B = sys->bonds();
     const uint32_t i = 44, k0 = B.offset[i], j = B.nbr[k0];  // an interior point and its first neighbour
     std::vector<double> a(2 * sys->n());
     for (const bool broken : {false, true}) {
       CAPTURE(broken);
-      if (broken)
-        for (uint32_t kk : {k0, B.twin[k0]}) B.broken[kk] = 1;
-      if (broken) sys->bonds_changed();
-      std::fill(sys->state.begin(), sys->state.end(), 0.0);
+      if (broken) {
+        std::vector<uint8_t> cut = B.broken;
+        for (uint32_t kk : {k0, B.twin[k0]}) cut[kk] = 1;
+        sys->set_broken(std::move(cut));
+      }
+      std::fill(sys->state().y().begin(), sys->state().y().end(), 0.0);
       sys->u()[2 * j] = P.x[i] - P.x[j];  // j sits exactly on i
       sys->u()[2 * j + 1] = P.y[i] - P.y[j];
       sys->acceleration(0.0, sys->u(), a.data());
@@ -562,9 +565,9 @@ TEST_CASE("pre-cracks: a crack exactly through a column of points cuts as many b
     Plate q = p;
     q.extra = fmt::format("[[crack]]\nfrom = [{0}, 0.0]\nto = [{0}, 8.0]\n", x);
     System sys(q.config());
-    const BondFamily& B = sys.bonds;
+    const BondFamily& B = sys.bonds();
     for (size_t k = 0; k < B.size(); ++k) REQUIRE(B.broken[k] == B.broken[B.twin[k]]);
-    return sys.precrack_bonds;
+    return sys.disc().precrack_bonds();
   };
   CHECK(cut(4.0) == 76);
   CHECK(cut(3.0) == 76);
@@ -586,8 +589,8 @@ TEST_CASE("pre-cracks: oblique and intersecting cracks remove exactly the crossi
     p.extra += fmt::format("[[crack]]\nfrom = [{}, {}]\nto = [{}, {}]\n", s[0], s[1], s[2], s[3]);
   System sys(p.config());
   std::set<std::pair<uint32_t, uint32_t>> expect;
-  const Points& P = sys.points;
-  const BondFamily& B = sys.bonds;
+  const Points& P = sys.points();
+  const BondFamily& B = sys.bonds();
   for (size_t i = 0; i < sys.n(); ++i)
     for (uint32_t k = B.offset[i]; k < B.offset[i + 1]; ++k) {
       const uint32_t j = B.nbr[k];
@@ -595,7 +598,7 @@ TEST_CASE("pre-cracks: oblique and intersecting cracks remove exactly the crossi
         if (crosses(P.x[i], P.y[i], P.x[j], P.y[j], s[0], s[1], s[2], s[3])) expect.insert({static_cast<uint32_t>(i), j});
     }
   REQUIRE(!expect.empty());
-  CHECK(sys.precrack_bonds == expect.size());  // a bond across both cracks counts once
+  CHECK(sys.disc().precrack_bonds() == expect.size());  // a bond across both cracks counts once
   CHECK(removed(sys) == expect);
   for (size_t k = 0; k < B.size(); ++k) CHECK(B.broken[k] == B.broken[B.twin[k]]);
   const std::vector<double>& kf = test::bond_array(sys, "force_constant");
@@ -649,7 +652,7 @@ TEST_CASE("gradient laws: the plate's material field follows the law along its a
   p.m = 3;
   p.gradient = "exponential";
   System sys(p.config());
-  const Points& P = sys.points;
+  const Points& P = sys.points();
   for (size_t i = 0; i < sys.n(); ++i) {
     const double t = P.y[i] / p.width;
     const double E = p.E1 * std::exp(std::log(p.E2 / p.E1) * t);
@@ -759,11 +762,11 @@ TEST_CASE("gradient laws: trigonometric readings through an experiment file: the
     p.extra = "[material.trigonometric]\nfunction = \"sin\"\n";
     System sys(p.config());
     for (size_t i = 0; i < sys.n(); ++i) {
-      const double t = sys.points.y[i] / p.width;
-      CHECK(sys.points.E[i] == doctest::Approx(7e9 + 3e9 * std::sin(kPi * t)).epsilon(1e-14));
-      CHECK(sys.points.rho[i] == doctest::Approx(1462.5 + 287.5 * std::sin(kPi * t)).epsilon(1e-14));
+      const double t = sys.points().y[i] / p.width;
+      CHECK(sys.points().E[i] == doctest::Approx(7e9 + 3e9 * std::sin(kPi * t)).epsilon(1e-14));
+      CHECK(sys.points().rho[i] == doctest::Approx(1462.5 + 287.5 * std::sin(kPi * t)).epsilon(1e-14));
       const double K = 1.8e6 + 0.4e6 * std::sin(kPi * t);
-      CHECK(sys.points.G0[i] == doctest::Approx(K * K / sys.points.E[i]).epsilon(1e-12));  // G0 = K_IC^2 / E
+      CHECK(sys.points().G0[i] == doctest::Approx(K * K / sys.points().E[i]).epsilon(1e-12));  // G0 = K_IC^2 / E
     }
   }
   auto refused = [&](const std::string& table, const std::string& key) {
@@ -827,7 +830,7 @@ TEST_CASE("bond rules: twin bonds carry identical constants in a graded plate, f
     p.gradient = "trigonometric";
     p.bond = name;
     System sys(p.config());
-    const BondFamily& B = sys.bonds;
+    const BondFamily& B = sys.bonds();
     const std::vector<double>& cv = test::bond_array(sys, "micromodulus_volume");
     const std::vector<double>& s0 = test::bond_array(sys, "critical_stretch");
     const std::vector<double>& rc2 = test::bond_array(sys, "break_radius_squared");
@@ -862,7 +865,7 @@ double run_energy(System& sys, double dt, long steps, bool* blew) {
   const double e0 = total_energy(sys);
   double worst = 0;
   bool over = false;
-  sys.after_step = [&](long, double, const double*, const double*) {
+  sys.set_after_step([&](long, double, const double*, const double*) {
     if (over) return;
     const double e = total_energy(sys);
     if (!std::isfinite(e) || e > 1e8 * e0) {
@@ -870,12 +873,12 @@ double run_energy(System& sys, double dt, long steps, bool* blew) {
       return;
     }
     worst = std::max(worst, std::abs(e - e0) / e0);
-  };
+  });
   auto vv = make_verlet();
   vv->init(sys, 0.0, dt);
   // Stop early once blown up: advance in chunks.
   for (long done = 0; done < steps && !over; done += 100) vv->advance_to(static_cast<double>(std::min(steps, done + 100)) * dt);
-  sys.after_step = nullptr;
+  sys.set_after_step(nullptr);
   if (blew) *blew = over;
   return worst;
 }
@@ -883,7 +886,7 @@ double run_energy(System& sys, double dt, long steps, bool* blew) {
 void random_small_field(System& sys, uint64_t seed) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> U(-1, 1);
-  std::fill(sys.state.begin(), sys.state.end(), 0.0);
+  std::fill(sys.state().y().begin(), sys.state().y().end(), 0.0);
   for (size_t k = 0; k < 2 * sys.n(); ++k) sys.u()[k] = 1e-9 * U(rng);  // linear regime
 }
 }  // namespace
@@ -899,7 +902,7 @@ TEST_CASE("velocity Verlet: free vibration conserves energy over 10000 steps at 
   // order), and the plain energy's oscillation does not grow from the first to the last 1000 steps.
   SingleThread one;
   System sys(free_plate());
-  const Points& P = sys.points;
+  const Points& P = sys.points();
   const double L = P.nx * P.dx, W = P.ny * P.dx;
   // A smooth field of a few low modes with fixed pseudo-random amplitudes (stretches ~1e-4).
   std::mt19937_64 rng(7);
@@ -931,7 +934,7 @@ TEST_CASE("velocity Verlet: free vibration conserves energy over 10000 steps at 
   double e0 = 0, m0 = 0;
   energies(&e0, &m0);
   double worst_plain = 0, worst_mod = 0, first = 0, last = 0;
-  sys.after_step = [&](long step, double, const double*, const double*) {
+  sys.set_after_step([&](long step, double, const double*, const double*) {
     double e = 0, m = 0;
     energies(&e, &m);
     const double dp = std::abs(e - e0) / e0, dm = std::abs(m - m0) / m0;
@@ -939,7 +942,7 @@ TEST_CASE("velocity Verlet: free vibration conserves energy over 10000 steps at 
     worst_mod = std::max(worst_mod, dm);
     if (step <= 1000) first = std::max(first, dp);
     if (step > steps - 1000) last = std::max(last, dp);
-  };
+  });
   CHECK(run_verlet(sys, h, steps) == steps);
   MESSAGE(fmt::format("velocity Verlet, 20 x 20 plate, h = stable_dt/2 = {:.4g} s, {} steps: max |H~ - H~0|/H~0 = {:.2e}; "
                       "plain KE + SE: max deviation {:.2e} (first 1000 steps {:.2e}, last 1000 steps {:.2e})",
@@ -1069,7 +1072,7 @@ TEST_CASE("velocity Verlet: total energy KE + SE within 1e-4 over 10000 steps at
   p.fracture = false;
   p.extra = "[model.bond_based]\nprecision = \"double\"\n";  // the integrator's property, not float round-off
   System sys(p.config());
-  const Points& P = sys.points;
+  const Points& P = sys.points();
   const double L = P.nx * P.dx;
   for (size_t i = 0; i < sys.n(); ++i) sys.u()[2 * i] = 1e-4 * P.dx * std::cos(kPi * P.x[i] / L);
   const double dts = sys.stable_dt();
@@ -1082,9 +1085,9 @@ TEST_CASE("velocity Verlet: total energy KE + SE within 1e-4 over 10000 steps at
   const long steps = 10000;
   const double e0 = total_energy(sys);
   double worst = 0;
-  sys.after_step = [&](long step, double, const double*, const double*) {
+  sys.set_after_step([&](long step, double, const double*, const double*) {
     if (step % 10 == 0) worst = std::max(worst, std::abs(total_energy(sys) - e0) / e0);
-  };
+  });
   CHECK(run_verlet(sys, h, steps) == steps);
   MESSAGE(fmt::format("velocity Verlet, 200 x 20 mm bar, filtered first axial mode, h = stable_dt/2, 10000 steps: "
                       "max |E - E0|/E0 = {:.3e}", worst));

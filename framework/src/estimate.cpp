@@ -53,7 +53,7 @@ double calibrate(const ExperimentConfig& cfg) {
     ++passes;
     seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   }
-  return static_cast<double>(passes) * static_cast<double>(S.bonds.size()) / std::max(seconds, 1e-9);
+  return static_cast<double>(passes) * static_cast<double>(S.bonds().size()) / std::max(seconds, 1e-9);
 }
 
 }  // namespace

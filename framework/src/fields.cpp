@@ -29,11 +29,11 @@ const std::vector<FieldSpec>& field_table() {
       {"velocity", 3, "m/s", "velocity v (x, y, 0)", false,
        [](System& S, std::vector<double>& out) { vector3(S.v(), S.n(), out); }},
       {"E", 1, "Pa", "Young's modulus of the point (gradient law)", false,
-       [](System& S, std::vector<double>& out) { per_point(S.points.E, out); }},
+       [](System& S, std::vector<double>& out) { per_point(S.points().E, out); }},
       {"rho", 1, "kg/m^3", "density of the point (gradient law)", false,
-       [](System& S, std::vector<double>& out) { per_point(S.points.rho, out); }},
+       [](System& S, std::vector<double>& out) { per_point(S.points().rho, out); }},
       {"G0", 1, "J/m^2", "fracture energy of the point (gradient law)", false,
-       [](System& S, std::vector<double>& out) { per_point(S.points.G0, out); }},
+       [](System& S, std::vector<double>& out) { per_point(S.points().G0, out); }},
   };
   return t;
 }
@@ -55,7 +55,7 @@ std::vector<FieldSpec> run_fields(const RightHandSide& model) {
   for (const auto& f : model.point_fields())
     out.push_back({f.name, 1, f.unit, f.doc, false, [name = f.name](System& S, std::vector<double>& v) {
                      v.assign(S.n(), 0.0);
-                     S.rhs_model->point_field(name, S.u(), v);
+                     S.model().rhs().point_field(name, S.u(), v);
                    }});
   return out;
 }

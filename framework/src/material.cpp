@@ -20,6 +20,12 @@ MaterialProps MaterialField::at(double x, double y) const {
   return base_.at(x, y);
 }
 
+int32_t MaterialField::region_at(double x, double y) const {
+  for (size_t r = regions_.size(); r-- > 0;)
+    if (regions_[r].first->contains(x, y)) return static_cast<int32_t>(r);
+  return -1;
+}
+
 MaterialProps MaterialField::Law::at(double x, double y) const {
   const GradientLaw& g = *law;
   const double t = extent > 0 ? std::clamp(((axis == 0 ? x : y) - low) / extent, 0.0, 1.0) : 0.0;

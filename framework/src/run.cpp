@@ -76,11 +76,11 @@ public:
   RunResult execute() {
     RunContext& c = *ctx_;
     System& S = *sys_;
-    S.model_seconds = 0;  // the stepping's share only (init's first evaluation is set-up)
+    S.reset_model_time();  // the stepping's share only (init's first evaluation is set-up)
     c.t_run0 = Clock::now();
-    S.after_step = [&c](long step, double t, const double*, const double*) {
+    S.set_after_step([&c](long step, double t, const double*, const double*) {
       for (Observer* o : c.observers) o->step(c, step, t);
-    };
+    });
     RunEnd end;
     try {
       for (Observer* o : c.observers) o->start(c);
@@ -95,7 +95,7 @@ public:
     }
     run_s_ = std::chrono::duration<double>(Clock::now() - c.t_run0).count();
     for (Observer* o : c.observers) o->finish(c, end);
-    S.after_step = nullptr;
+    S.set_after_step(nullptr);
     if (opt_.on_finish) opt_.on_finish(S);
     result_.exit_code = end.exit_code;
     result_.summary = summary(end);
@@ -142,9 +142,10 @@ private:
       if (sj && (old = nlohmann::json::parse(sj, nullptr, false)).is_object() && old.value("status", "") == "completed")
         throw InputError(opt_.out_dir, 0, "--resume", "expected an unfinished run, but summary.json says it completed");
     }
-    const int ranks = sys_->decomp ? sys_->decomp->ranks : 1;
+    const auto& decomp = sys_->decomposition();
+    const int ranks = decomp ? decomp->ranks : 1;
     check_rank_count(ranks);
-    auto nc = ranks > 1 ? newest_checkpoint_part(opt_.out_dir, sys_->decomp->rank, ranks) : newest_checkpoint(opt_.out_dir);
+    auto nc = ranks > 1 ? newest_checkpoint_part(opt_.out_dir, decomp->rank, ranks) : newest_checkpoint(opt_.out_dir);
     if (!nc)
       throw InputError(opt_.out_dir, 0, "--resume",
                        ranks > 1 ? fmt::format("expected a step whose {} files checkpoints/step_*.rank*-of-{}.ckpt all read back "
@@ -176,12 +177,12 @@ private:
                        fmt::format("expected a checkpoint of format version {}, got version {} (written by another "
                                    "pdlab); rerun from the start", kCheckpointVersion, m.value("version", 0)));
     const System& S = *sys_;
-    const bool differs = m.value("points", size_t{0}) != S.n() || m.value("directed_bonds", size_t{0}) != S.bonds.size() ||
+    const bool differs = m.value("points", size_t{0}) != S.n() || m.value("directed_bonds", size_t{0}) != S.bonds().size() ||
                          m.value("integrator", std::string()) != cfg_.time.integrator || m.value("dt", 0.0) != dt_;
     if (comm::any(differs))
       throw InputError(ck_path_, 0, "--resume",
                        fmt::format("expected a checkpoint of this configuration ({} points, {} bonds, {}, dt {}), got {} points, "
-                                   "{} bonds, {}, dt {}", S.n(), S.bonds.size(), cfg_.time.integrator, dt_, m.value("points", 0),
+                                   "{} bonds, {}, dt {}", S.n(), S.bonds().size(), cfg_.time.integrator, dt_, m.value("points", 0),
                                    m.value("directed_bonds", 0), m.value("integrator", std::string("?")), m.value("dt", 0.0)));
   }
 
@@ -224,20 +225,16 @@ private:
       integ_->init(S, t0, dt_);
       return;
     }
-    // The saved state and broken bonds, before the integrator's first evaluation.
-    const auto st = ck_->get<double>("state");
-    const auto br = ck_->get<uint8_t>("broken");
-    if (st.size() != S.state.size() || br.size() != S.bonds.size())
-      throw std::runtime_error(fmt::format("{}: arrays of the wrong size", ck_path_));
-    S.state = st;
-    S.bonds.broken = br;
-    S.bonds_changed();
-    integ_->init(S, t0, dt_);
+    // The saved state, broken bonds and counters; the integrator started on them in between.
     const auto& m = ck_->meta;
-    integ_->restore_state(m.at("integrator_state"), ck_->get<double>("integrator"));
-    S.rhs_evaluations = m.at("rhs_evaluations").get<long>();
-    S.broken_directed = m.at("broken_directed").get<size_t>();
-    S.initiation_time = opt_of(m.at("initiation_time"));
+    SavedSystem saved{ck_->get<double>("state"), ck_->get<uint8_t>("broken"), m.at("rhs_evaluations").get<long>(),
+                      m.at("broken_directed").get<size_t>(), opt_of(m.at("initiation_time"))};
+    if (saved.y.size() != S.state().y().size() || saved.broken.size() != S.bonds().size())
+      throw std::runtime_error(fmt::format("{}: arrays of the wrong size", ck_path_));
+    S.restore(saved, [&] {
+      integ_->init(S, t0, dt_);
+      integ_->restore_state(m.at("integrator_state"), ck_->get<double>("integrator"));
+    });
     RunContext& c = *ctx_;
     c.stop_index = m.at("stop_index").get<size_t>();
     c.wall_before = m.value("wall_time_s", 0.0);
@@ -278,15 +275,16 @@ private:
     s["points"] = S.total_points();
     s["ranks"] = comm::size();
     s["points_per_rank"] = json::array();
-    for (int r = 0; r < comm::size(); ++r) s["points_per_rank"].push_back(S.decomp ? S.decomp->owned_by(r) : S.n());
-    if (const Points& G = S.grid(); G.full_grid()) {
-      s["grid"] = {{"nx", S.points.nx}, {"ny", S.points.ny}, {"dx", S.points.dx},
-                   {"covers", {S.points.nx * S.points.dx, S.points.ny * S.points.dx}}};
-    } else {  // a body on part of its lattice (shapes.hpp)
-      s["grid"] = {{"lattice", {G.nx, G.ny}}, {"origin", {G.x0, G.y0}}, {"dx", G.dx},
-                   {"covers", {G.nx * G.dx, G.ny * G.dx}}, {"area", body_area(G)}, {"pieces", count_pieces(G)}};
+    const auto& decomp = S.decomposition();
+    for (int r = 0; r < comm::size(); ++r) s["points_per_rank"].push_back(decomp ? decomp->owned_by(r) : S.n());
+    if (const auto& L = S.disc().lattice(); L && L->full) {
+      s["grid"] = {{"nx", L->nx}, {"ny", L->ny}, {"dx", L->dx}, {"covers", {L->length(), L->width()}}};
+    } else if (L) {  // a body on part of its lattice (shapes.hpp)
+      const Points& G = S.grid();
+      s["grid"] = {{"lattice", {L->nx, L->ny}}, {"origin", {L->x0, L->y0}}, {"dx", L->dx},
+                   {"covers", {L->length(), L->width()}}, {"area", body_area(G)}, {"pieces", count_pieces(G)}};
     }
-    s["horizon"] = S.horizon;
+    s["horizon"] = S.horizon();
     const size_t directed = S.total_directed_bonds();
     s["directed_bonds"] = directed;
     s["bonds"] = (directed - S.total_precrack_bonds()) / 2;
@@ -300,11 +298,12 @@ private:
     s["threads"] = omp_get_max_threads();
     s["setup_time_s"] = setup_s_;
     s["wall_time_s"] = c.wall_before + run_s_;
-    s["model_time_s"] = c.model_before + S.model_seconds;
-    s["rhs_evaluations"] = S.rhs_evaluations;
+    const Counters& k = S.counters();
+    s["model_time_s"] = c.model_before + k.model_seconds;
+    s["rhs_evaluations"] = k.rhs_evaluations;
     s["bond_updates_per_s"] =
-        run_s_ > 0 ? static_cast<double>(S.rhs_evaluations) * static_cast<double>(directed) / run_s_ : 0.0;
-    if (S.decomp) s["mpi"] = decomposition_summary();
+        run_s_ > 0 ? static_cast<double>(k.rhs_evaluations) * static_cast<double>(directed) / run_s_ : 0.0;
+    if (decomp) s["mpi"] = decomposition_summary();
     for (const Observer* o : c.observers) o->summarize(c, s);
     s["assumptions"] = cfg_.experiment.assumptions;
     return s;
@@ -314,11 +313,12 @@ private:
   // the exchange and in the model (slowest rank).
   nlohmann::json decomposition_summary() const {
     const System& S = *sys_;
-    const Decomposition& d = *S.decomp;
+    const Decomposition& d = *S.decomposition();
+    const Counters& k = S.counters();
     return {{"decomposition", "strips of grid rows (y)"}, {"halo_rows", d.halo_rows},
             {"halo_bytes_per_exchange", comm::sum(static_cast<uint64_t>(d.halo_bytes()))},
-            {"exchanges", S.rhs_evaluations}, {"halo_time_s_max", comm::max(S.halo_seconds)},
-            {"model_time_s_max", comm::max(S.model_seconds)}, {"wall_time_s_max", comm::max(run_s_)}};
+            {"exchanges", k.rhs_evaluations}, {"halo_time_s_max", comm::max(k.halo_seconds)},
+            {"model_time_s_max", comm::max(k.model_seconds)}, {"wall_time_s_max", comm::max(run_s_)}};
   }
 
   const ExperimentConfig& cfg_;

@@ -77,31 +77,40 @@ struct ScopeTimer {
 
 System::System(const ExperimentConfig& cfg) : cfg_(cfg) {
   register_builtin_plugins();
-  horizon = cfg.discretization.horizon;
+  disc_.delta_ = cfg.discretization.horizon;
   build_grid();
   build_material();
   decompose();  // one rank's part of the plate under mpirun (system_decomposed.cpp)
+  const size_t n = disc_.points_.n;
+  disc_.spacing_.assign(n, disc_.points_.dx);
+  disc_.horizon_.assign(n, disc_.delta_);
   build_bonds();
   cut_precracks();
   mark_unbreakable();
   setup_model();
   build_loads();
-  state.assign(4 * points.n, 0.0);
-  energy_W_.assign(points.n, 0.0);
-  bonds.row_broke.assign(points.n, 1);  // damage_ is counted from scratch at its first use
+  state_.y_.assign(4 * n, 0.0);
+  state_.held_ = n;
+  state_.owned_ = disc_.owned();
+  state_.broken_ = &disc_.bonds_.broken;
+  energy_W_.assign(n, 0.0);
+  disc_.bonds_.row_broke.assign(n, 1);  // damage_ is counted from scratch at its first use
   tip_broken_ = tip_rows_broken();
 }
 
 // The body's cell-centred lattice (model.hpp, shapes.hpp).
 void System::build_grid() {
-  build_lattice(cfg_, points);
-  points.rho.resize(points.n), points.E.resize(points.n), points.G0.resize(points.n);
+  Points& P = disc_.points_;
+  build_lattice(cfg_, P);
+  P.rho.resize(P.n), P.E.resize(P.n), P.G0.resize(P.n);
+  disc_.lattice_ = Lattice{P.nx, P.ny, P.dx, P.x0, P.y0, P.full_grid()};
 }
 
 // [material] over the lattice's extent from its corner, and each [[material.region]] over its
-// region's bounding box.
+// region's bounding box; each point's region is the last material region holding it.
 void System::build_material() {
-  Points& P = points;
+  Points& P = disc_.points_;
+  std::unique_ptr<MaterialField>& material = model_.material_;
   const int axis = cfg_.material.axis == "x" ? 0 : 1;
   material = std::make_unique<MaterialField>(make_plugin<GradientLaw>(cfg_.material.gradient, cfg_.material.params, cfg_.file),
                                              axis, axis == 0 ? P.nx * P.dx : P.ny * P.dx, cfg_.material.from,
@@ -117,7 +126,9 @@ void System::build_material() {
                            ax == 0 ? b.x0 : b.y0, ax == 0 ? b.x1 - b.x0 : b.y1 - b.y0, r.from, r.to);
     }
   }
+  disc_.region_.assign(P.n, -1);
   for (size_t k = 0; k < P.n; ++k) {
+    disc_.region_[k] = material->region_at(P.x[k], P.y[k]);
     const MaterialProps m = material->at(P.x[k], P.y[k]);
     P.E[k] = m.E, P.rho[k] = m.rho, P.G0[k] = m.G0;
     if (!(m.E > 0 && m.rho > 0 && m.G0 > 0 && std::isfinite(m.E + m.rho + m.G0)))
@@ -129,10 +140,12 @@ void System::build_material() {
 
 // The family of every point within the horizon (cell list), its partial volumes, and the twins.
 void System::build_bonds() {
-  const Points& P = points;
+  const Points& P = disc_.points_;
+  const double horizon = disc_.delta_;
+  const std::optional<Decomposition>& decomp = disc_.decomp_;
   const bool pv = cfg_.discretization.partial_volume;
   Families fam = cell_list_families(P.x, P.y, search_radius(horizon, P.dx, pv));
-  BondFamily& B = bonds;
+  BondFamily& B = disc_.bonds_;
   B.offset.assign(P.n + 1, 0);
   for (size_t i = 0; i < P.n; ++i) {
     if (decomp && !decomp->owns(i)) {  // a ghost: no family of its own
@@ -167,9 +180,12 @@ void System::build_bonds() {
 // Pre-cracks: every bond whose reference line crosses a segment is removed; points within a
 // horizon of a crack tip and points next to a crack are marked.
 void System::cut_precracks() {
-  const Points& P = points;
-  BondFamily& B = bonds;
-  const double dx = P.dx;
+  const Points& P = disc_.points_;
+  BondFamily& B = disc_.bonds_;
+  const double dx = P.dx, horizon = disc_.delta_;
+  std::vector<uint8_t>& near_tip = disc_.near_tip_;
+  std::vector<uint8_t>& crack_seed = disc_.crack_seed_;
+  size_t& precrack_bonds = disc_.precrack_bonds_;
   near_tip.assign(P.n, 0);
   crack_seed.assign(P.n, 0);
   for (const auto& c : cfg_.cracks) {
@@ -201,8 +217,8 @@ void System::cut_precracks() {
 
 // Bonds that never break: fracture off, or touching a no_fail box or region.
 void System::mark_unbreakable() {
-  const Points& P = points;
-  BondFamily& B = bonds;
+  const Points& P = disc_.points_;
+  BondFamily& B = disc_.bonds_;
   if (!cfg_.model.fracture) {
     std::fill(B.breakable.begin(), B.breakable.end(), 0);
     return;
@@ -220,30 +236,54 @@ void System::mark_unbreakable() {
 
 // The model's plugins fill their own bond constants.
 void System::setup_model() {
-  kernel = make_plugin<MicromodulusKernel>(cfg_.model.micromodulus, cfg_.model.micromodulus_params, cfg_.file);
-  rule = make_plugin<BondRule>(cfg_.model.bond, cfg_.model.bond_params, cfg_.file);
-  failure = make_plugin<BondFailure>(cfg_.model.failure, cfg_.model.failure_params, cfg_.file);
-  rhs_model = make_plugin<RightHandSide>(cfg_.model.rhs, cfg_.model.rhs_params, cfg_.file);
-  rhs_model->setup(model_context());
+  model_.kernel_ = make_plugin<MicromodulusKernel>(cfg_.model.micromodulus, cfg_.model.micromodulus_params, cfg_.file);
+  model_.rule_ = make_plugin<BondRule>(cfg_.model.bond, cfg_.model.bond_params, cfg_.file);
+  model_.failure_ = make_plugin<BondFailure>(cfg_.model.failure, cfg_.model.failure_params, cfg_.file);
+  model_.rhs_ = make_plugin<RightHandSide>(cfg_.model.rhs, cfg_.model.rhs_params, cfg_.file);
+  model_.rhs_->setup(model_context());
 }
 
+// The model sees the discretization's bonds writable: its passes set the broken flags (the
+// state's, stored with the families for its loops: discretization.hpp).
 RightHandSide::SetupContext System::model_context() {
-  RightHandSide::SetupContext c{points, bonds, horizon, *material, *kernel, *rule, *failure, {}};
-  if (decomp) c.fill_ghosts = [this](double* data, size_t comps) { exchange_points(data, comps); };
+  RightHandSide::SetupContext c{disc_.points_, disc_.bonds_, disc_.delta_, *model_.material_,
+                                *model_.kernel_,  *model_.rule_,  *model_.failure_, {}};
+  if (decomposed()) c.fill_ghosts = [this](double* data, size_t comps) { exchange_points(data, comps); };
   return c;
 }
 
 void System::bonds_changed() {
-  rhs_model->setup(model_context());
-  std::fill(bonds.row_broke.begin(), bonds.row_broke.end(), 1);
+  model_.rhs_->setup(model_context());
+  std::fill(disc_.bonds_.row_broke.begin(), disc_.bonds_.row_broke.end(), 1);
   tip_broken_ = tip_rows_broken();
   energy_valid_ = false;
+}
+
+void System::set_broken(std::vector<uint8_t> broken) {
+  if (broken.size() != disc_.bonds_.size())
+    throw std::invalid_argument(fmt::format("set_broken: {} flags for {} directed bonds", broken.size(), disc_.bonds_.size()));
+  disc_.bonds_.broken = std::move(broken);
+  state_.broken_ = &disc_.bonds_.broken;
+  bonds_changed();
+}
+
+void System::restore(const SavedSystem& saved, const std::function<void()>& restart) {
+  if (saved.y.size() != state_.y_.size() || saved.broken.size() != disc_.bonds_.size())
+    throw std::runtime_error(fmt::format("a checkpoint of {} state values and {} bonds for a System of {} and {}",
+                                         saved.y.size(), saved.broken.size(), state_.y_.size(), disc_.bonds_.size()));
+  state_.y_ = saved.y;
+  set_broken(saved.broken);
+  if (restart) restart();
+  counters_.rhs_evaluations = saved.rhs_evaluations;
+  counters_.broken_directed = saved.broken_directed;
+  counters_.initiation_time = saved.initiation_time;
 }
 
 // Each [[load]]'s plugin selects its points. Two motion loads may not prescribe the same
 // component of one point.
 void System::build_loads() {
   const Points& G = grid();  // decomposed: the whole plate's points, then mapped to the held ones
+  std::vector<LoadSlot>& loads = loads_;
   std::vector<uint8_t> held(G.n, 0);
   for (size_t l = 0; l < cfg_.loads.size(); ++l) {
     const LoadSpec& spec = cfg_.loads[l];
@@ -269,7 +309,7 @@ void System::build_loads() {
   }
   std::sort(load_points_.begin(), load_points_.end());
   load_points_.erase(std::unique(load_points_.begin(), load_points_.end()), load_points_.end());
-  if (decomp) map_loads_to_local();
+  if (decomposed()) map_loads_to_local();
   for (auto& L : loads) {
     L.a.assign(2 * L.idx.size(), 0.0);
     if (L.prescribed) L.u.assign(2 * L.idx.size(), 0.0), L.v.assign(2 * L.idx.size(), 0.0);
@@ -279,7 +319,7 @@ void System::build_loads() {
 
 std::vector<double> System::load_breakpoints() const {
   std::vector<double> t;
-  for (const auto& L : loads)
+  for (const auto& L : loads_)
     if (L.prescribed)
       for (double b : L.load->breakpoints())
         if (b > 0 && b < cfg_.time.end) t.push_back(b);
@@ -297,9 +337,9 @@ std::vector<double> System::load_breakpoints() const {
 // stiffness 2 sum_j C_ij V_j). A block on springs alone (C = 0) gets dt = 2 / omega, omega = sqrt(k / rho):
 // the harmonic oscillator's bound for the central difference.
 static void add_load_stiffness(const System& S, std::vector<double>& ksum, std::vector<double>& k) {
-  for (const auto& L : S.loads) {
+  for (const auto& L : S.loads()) {
     k.resize(L.idx.size());
-    if (L.prescribed || !L.load->stiffness({L.idx, S.points, S.u(), S.v()}, k.data())) continue;
+    if (L.prescribed || !L.load->stiffness({L.idx, S.points(), S.u(), S.v()}, k.data())) continue;
     for (size_t q = 0; q < L.idx.size(); ++q)
       if (S.owned_begin() <= L.idx[q] && L.idx[q] < S.owned_end()) ksum[L.idx[q]] += 0.5 * k[q];
   }
@@ -307,42 +347,36 @@ static void add_load_stiffness(const System& S, std::vector<double>& ksum, std::
 
 double System::stable_dt() const {
   std::vector<double> ksum, k;
-  rhs_model->stiffness_sum(ksum);
+  model_.stiffness_sum(ksum);
   add_load_stiffness(*this, ksum, k);
+  const Points& P = disc_.points_;
   double dt = std::numeric_limits<double>::infinity();
-  for (size_t i = 0; i < points.n; ++i)
-    if (ksum[i] > 0) dt = std::min(dt, std::sqrt(2.0 * points.rho[i] / ksum[i]));
+  for (size_t i = 0; i < P.n; ++i)
+    if (ksum[i] > 0) dt = std::min(dt, std::sqrt(2.0 * P.rho[i] / ksum[i]));
   return comm::min(dt);  // ghosts have no bonds (ksum 0)
 }
 
 size_t System::model_evaluation(double t, const double* u, double* a, bool breaking) {
-  const RightHandSide::Capabilities caps = rhs_model->capabilities();
-  if (breaking && caps.fused_break_force) {
-    const size_t nb = rhs_model->break_and_accelerate(u, a);
-    record_breaks(t, nb);
-    return nb;
+  if (!breaking) {
+    model_.evaluate(u, a);
+    return 0;
   }
-  size_t nb = 0;
-  if (breaking) {
-    nb = rhs_model->break_bonds(u);
-    record_breaks(t, nb);
-  }
-  if (caps.precompute) rhs_model->precompute(u);
-  rhs_model->acceleration(u, a);
+  const size_t nb = model_.break_and_evaluate(u, a);
+  record_breaks(t, nb);  // reads the broken flags only: the same after the force pass as before
   return nb;
 }
 
 void System::acceleration(double t, const double* u, double* a) {
-  const ScopeTimer timer{model_seconds};
-  if (decomp) exchange_halo(const_cast<double*>(u));  // the integrator's own state (velocity Verlet)
-  ++rhs_evaluations;
+  const ScopeTimer timer{counters_.model_seconds};
+  if (decomposed()) exchange_halo(const_cast<double*>(u));  // the integrator's own state (velocity Verlet)
+  ++counters_.rhs_evaluations;
   evaluation_without_energy();
   model_evaluation(t, u, a, false);
   add_loads(t, u, a);
 }
 
 void System::apply_initial_velocity(double t0, double* v) const {
-  for (const auto& L : loads) {
+  for (const auto& L : loads_) {
     if (const auto v0 = L.load->initial_velocity())
       for (uint32_t i : L.idx) v[2 * i] = (*v0)[0], v[2 * i + 1] = (*v0)[1];
     if (!L.prescribed) continue;
@@ -357,7 +391,8 @@ void System::apply_initial_velocity(double t0, double* v) const {
 // motion loads set a = the prescribed acceleration on their components and keep the reaction
 // that takes: m (a_prescribed - a_without_it).
 void System::add_loads(double t, const double* uu, double* a) {
-  for (const auto& L : loads) {
+  const Points& points = disc_.points_;
+  for (const auto& L : loads_) {
     double factor = 1;
     if (L.prescribed || !L.load->force_density(t, view(L, uu, v()), L.a.data(), factor)) continue;
     for (size_t q = 0; q < L.idx.size(); ++q) {
@@ -367,7 +402,7 @@ void System::add_loads(double t, const double* uu, double* a) {
       a[2 * i + 1] += L.a[2 * q + 1] * inv;
     }
   }
-  for (auto& L : loads) {
+  for (auto& L : loads_) {
     if (!L.prescribed) continue;
     L.load->motion(t, view(L, uu, v()), L.u.data(), L.v.data(), L.a.data());
     for (size_t q = 0; q < L.idx.size(); ++q) {
@@ -385,7 +420,9 @@ void System::add_loads(double t, const double* uu, double* a) {
 void System::enforce_motion(double t) {
   double* uu = u();
   double* vv = v();
-  for (const auto& L : loads) {
+  const Points& points = disc_.points_;
+  const std::optional<Decomposition>& decomp = disc_.decomp_;
+  for (const auto& L : loads_) {
     if (!L.prescribed) continue;
     L.load->motion(t, view(L, uu, vv), L.u.data(), L.v.data(), L.a.data());
     for (size_t q = 0; q < L.idx.size(); ++q) {
@@ -410,26 +447,26 @@ void System::enforce_motion(double t) {
 
 void System::step_accepted(long step, double t) {
   enforce_motion(t);
-  if (after_step) after_step(step, t, u(), v());
+  if (after_step_) after_step_(step, t, u(), v());
 }
 
 void System::break_and_accelerate(double t, const double* u, double* a) {
-  const ScopeTimer timer{model_seconds};
-  if (decomp) exchange_halo(const_cast<double*>(u));
-  ++rhs_evaluations;
+  const ScopeTimer timer{counters_.model_seconds};
+  if (decomposed()) exchange_halo(const_cast<double*>(u));
+  ++counters_.rhs_evaluations;
   evaluation_without_energy();
   model_evaluation(t, u, a, cfg_.model.fracture);
   add_loads(t, u, a);
   if (t == energy_wanted_t_ && u == this->u()) {  // the accepted state at a sample: its energy now
-    rhs_model->strain_energy_density(u, energy_W_.data());
+    model_.energy_density(u, energy_W_.data());
     energy_valid_ = true;
   }
 }
 
 bool System::fused_verlet_step(double t1, double kick0, double drift, double kick1, double* a) {
-  if (!rhs_model->capabilities().fused_verlet || decomp) return false;  // decomposed: the halo comes between drift and force
-  const ScopeTimer timer{model_seconds};
-  ++rhs_evaluations;
+  if (!model_.capabilities().fused_verlet || decomposed()) return false;  // decomposed: the halo comes between drift and force
+  const ScopeTimer timer{counters_.model_seconds};
+  ++counters_.rhs_evaluations;
   evaluation_without_energy();
   const bool want_W = t1 == energy_wanted_t_;
   double* uu = u();
@@ -442,7 +479,7 @@ bool System::fused_verlet_step(double t1, double kick0, double drift, double kic
     v_half_[2 * q] = vv[2 * i] + kick0 * a[2 * i];
     v_half_[2 * q + 1] = vv[2 * i + 1] + kick0 * a[2 * i + 1];
   }
-  if (!rhs_model->verlet_step(st))
+  if (!model_.rhs_->verlet_step(st))
     throw std::logic_error(fmt::format("the right-hand side '{}' offers a fused velocity-Verlet step but did not take it",
                                        cfg_.model.rhs));
   record_breaks(t1, st.broken);
@@ -469,14 +506,16 @@ bool System::fused_verlet_step(double t1, double kick0, double drift, double kic
 // until then, and only after a pass that broke bonds).
 void System::record_breaks(double t, size_t nb) {
   if (nb == 0) return;
-  broken_directed += nb;
-  if (initiation_time) return;
+  counters_.broken_directed += nb;
+  if (counters_.initiation_time) return;
   const size_t now = tip_rows_broken();
-  if (now != tip_broken_) initiation_time = t;
+  if (now != tip_broken_) counters_.initiation_time = t;
   tip_broken_ = now;
 }
 
 size_t System::tip_rows_broken() const {
+  const std::vector<uint8_t>& near_tip = disc_.near_tip_;
+  const BondFamily& bonds = disc_.bonds_;
   size_t c = 0;
   for (size_t i = 0; i < near_tip.size(); ++i)
     if (near_tip[i])
@@ -485,21 +524,22 @@ size_t System::tip_rows_broken() const {
 }
 
 size_t System::break_bonds(double t, const double* u) {
-  const ScopeTimer timer{model_seconds};
+  const ScopeTimer timer{counters_.model_seconds};
   if (!cfg_.model.fracture) return 0;
-  if (decomp) exchange_halo(const_cast<double*>(u));
+  if (decomposed()) exchange_halo(const_cast<double*>(u));
   evaluation_without_energy();
-  const size_t nb = rhs_model->break_bonds(u);
+  const size_t nb = model_.break_bonds(u);
   record_breaks(t, nb);
   return nb;
 }
 
 const std::vector<double>& System::damage() {
-  const BondFamily& B = bonds;
-  std::vector<uint8_t>& flag = bonds.row_broke;
-  damage_.resize(points.n);
+  const BondFamily& B = disc_.bonds_;
+  std::vector<uint8_t>& flag = disc_.bonds_.row_broke;
+  const size_t n = disc_.points_.n;
+  damage_.resize(n);
   size_t changed = 0;
-  for (size_t i = 0; i < points.n; ++i) {
+  for (size_t i = 0; i < n; ++i) {
     if (!flag[i]) continue;
     flag[i] = 0;
     ++changed;
@@ -511,10 +551,10 @@ const std::vector<double>& System::damage() {
     damage_[i] = all > 0 ? 1.0 - intact / all : 0.0;
   }
   // A right-hand side that breaks bonds without marking their rows would leave damage stale.
-  if (broken_directed != damage_broken_ && changed == 0)
+  if (counters_.broken_directed != damage_broken_ && changed == 0)
     throw std::logic_error(fmt::format("the right-hand side '{}' broke bonds without setting BondFamily::row_broke "
                                        "(pdlab/plugins.hpp, break_bonds)", cfg_.model.rhs));
-  damage_broken_ = broken_directed;
+  damage_broken_ = counters_.broken_directed;
   return damage_;
 }
 
@@ -523,14 +563,15 @@ void System::strain_energy_density(std::vector<double>& W) const {
     W = energy_W_;
     return;
   }
-  W.resize(points.n);
-  rhs_model->strain_energy_density(u(), W.data());
+  W.resize(disc_.points_.n);
+  model_.energy_density(u(), W.data());
 }
 
 // Energies: sums over the points in index order, continued from rank to rank where decomposed
 // (comm::ordered_sum), so bit for bit the one-process sums.
 double System::kinetic_energy() const {
   const double* vv = v();
+  const Points& points = disc_.points_;
   return comm::ordered_sum([&](double e) {
     for (size_t i = owned_begin(); i < owned_end(); ++i)
       e += 0.5 * points.rho[i] * points.vol[i] * (vv[2 * i] * vv[2 * i] + vv[2 * i + 1] * vv[2 * i + 1]);
@@ -539,7 +580,8 @@ double System::kinetic_energy() const {
 }
 
 double System::strain_energy() const {
-  if (!energy_valid_) rhs_model->strain_energy_density(u(), energy_W_.data());
+  if (!energy_valid_) model_.energy_density(u(), energy_W_.data());
+  const Points& points = disc_.points_;
   return comm::ordered_sum([&](double e) {
     for (size_t i = owned_begin(); i < owned_end(); ++i) e += energy_W_[i] * points.vol[i];
     return e;
@@ -547,9 +589,10 @@ double System::strain_energy() const {
 }
 
 double System::load_power(double t, const double* vv) const {
-  if (decomp) return decomposed_load_power(t, vv);
+  if (decomposed()) return decomposed_load_power(t, vv);
+  const Points& points = disc_.points_;
   double p = 0;
-  for (const auto& L : loads) {
+  for (const auto& L : loads_) {
     if (L.prescribed) {
       for (size_t q = 0; q < L.idx.size(); ++q)
         for (int c = 0; c < 2; ++c) p += L.reaction[2 * q + c] * vv[2 * L.idx[q] + c];
@@ -566,9 +609,10 @@ double System::load_power(double t, const double* vv) const {
 }
 
 double System::spring_energy() const {
-  if (decomp) return decomposed_spring_energy();
+  if (decomposed()) return decomposed_spring_energy();
+  const Points& points = disc_.points_;
   double e = 0;
-  for (const auto& L : loads) {
+  for (const auto& L : loads_) {
     if (!L.stores_energy) continue;
     L.load->energy_density(view(L, u(), v()), L.a.data());
     for (size_t q = 0; q < L.idx.size(); ++q) e += L.a[q] * points.vol[L.idx[q]];

@@ -18,18 +18,23 @@
 namespace pdlab {
 
 // Under mpirun with two or more ranks: this rank's strip of the grid built so far (build_grid,
-// build_material), the whole plate's kept as grid_.
+// build_material), the whole plate's kept as Discretization::whole().
 void System::decompose() {
   if (comm::size() < 2) return;
   const int ranks = comm::size();
   if (auto refused = decomposition_refusal(cfg_, ranks)) throw *refused;
+  Points& points = disc_.points_;
+  Points& whole = disc_.whole_;
+  std::optional<Decomposition>& decomp = disc_.decomp_;
+  const double horizon = disc_.delta_;
   const double radius = search_radius(horizon, points.dx, cfg_.discretization.partial_volume);
   const int halo = static_cast<int>(std::floor(radius / points.dx));  // rows of points within the radius
-  grid_ = std::move(points);
-  if (grid_.full_grid()) {
-    decomp = make_strips(grid_.nx, grid_.ny, halo, comm::rank(), ranks, anchor_point(grid_));
+  whole = std::move(points);
+  std::vector<int32_t> region = std::move(disc_.region_);
+  if (whole.full_grid()) {
+    decomp = make_strips(whole.nx, whole.ny, halo, comm::rank(), ranks, anchor_point(whole));
   } else {  // a body's rows, balanced by the bonds of their points (the lattice cells in the radius)
-    const Points& G = grid_;
+    const Points& G = whole;
     std::vector<size_t> first(static_cast<size_t>(G.ny) + 1, 0);
     for (size_t k = 0; k < G.n; ++k) ++first[static_cast<size_t>(G.row(k)) + 1];
     for (size_t j = 1; j < first.size(); ++j) first[j] += first[j - 1];
@@ -48,16 +53,19 @@ void System::decompose() {
                          fmt::format("expected at least one point per MPI rank: rank {} of {} gets lattice rows [{}, {}), "
                                      "which hold none; use fewer ranks", r, ranks, rows[static_cast<size_t>(r)],
                                      rows[static_cast<size_t>(r) + 1]));
-    decomp = make_strips(first, rows, G.nx, halo, comm::rank(), ranks, anchor_point(grid_));
+    decomp = make_strips(first, rows, G.nx, halo, comm::rank(), ranks, anchor_point(whole));
   }
-  points = held_points(grid_, *decomp);
+  points = held_points(whole, *decomp);
+  disc_.region_.resize(points.n);
+  for (size_t i = 0; i < points.n; ++i) disc_.region_[i] = region[decomp->global_of(i)];
 }
 
 // The loads selected their points on the whole plate (build_loads): each keeps its held ones,
 // in local indices and in the same (ascending) order; the owned counts of every load on every
 // rank order the loads' sums (decomposed_load_power).
 void System::map_loads_to_local() {
-  const Decomposition& d = *decomp;
+  const Decomposition& d = *disc_.decomp_;
+  std::vector<LoadSlot>& loads = loads_;
   grid_load_points_ = load_points_;
   load_points_.clear();
   std::vector<uint64_t> owned(loads.size(), 0);
@@ -80,23 +88,23 @@ void System::map_loads_to_local() {
 
 void System::exchange_points(double* data, size_t comps) {
   const auto t0 = std::chrono::steady_clock::now();
-  const Decomposition& d = *decomp;
+  const Decomposition& d = *disc_.decomp_;
   static thread_local std::vector<comm::Transfer> sends, receives;
   sends.clear(), receives.clear();
   for (const auto& s : d.sends) sends.push_back({s.peer, data + comps * s.begin, comps * s.count});
   for (const auto& r : d.receives) receives.push_back({r.peer, data + comps * r.begin, comps * r.count});
   comm::exchange(sends, receives);
-  halo_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  counters_.halo_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 void System::exchange_halo(double* u) {
-  const Decomposition& d = *decomp;
+  const Decomposition& d = *disc_.decomp_;
   exchange_points(u, 2);
   const auto t0 = std::chrono::steady_clock::now();
   double a[2] = {u[2 * d.anchor_local], u[2 * d.anchor_local + 1]};
   comm::broadcast(a, 2, d.anchor_owner);
   u[2 * d.anchor_local] = a[0], u[2 * d.anchor_local + 1] = a[1];
-  halo_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  counters_.halo_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 namespace {
@@ -122,7 +130,9 @@ double by_load(const std::vector<double>& terms, int ranks, size_t loads, Count 
 
 // load_power's terms of the owned points, gathered on every rank and summed in its order.
 double System::decomposed_load_power(double t, const double* vv) const {
-  const Decomposition& d = *decomp;
+  const Decomposition& d = *disc_.decomp_;
+  const Points& points = disc_.points_;
+  const std::vector<LoadSlot>& loads = loads_;
   power_terms_.clear();
   for (const auto& L : loads) {
     if (L.prescribed) {
@@ -150,7 +160,9 @@ double System::decomposed_load_power(double t, const double* vv) const {
 
 // spring_energy's terms of the owned points, gathered on every rank and summed in its order.
 double System::decomposed_spring_energy() const {
-  const Decomposition& d = *decomp;
+  const Decomposition& d = *disc_.decomp_;
+  const Points& points = disc_.points_;
+  const std::vector<LoadSlot>& loads = loads_;
   power_terms_.clear();
   for (const auto& L : loads) {
     if (!L.stores_energy) continue;
@@ -169,27 +181,29 @@ double System::decomposed_spring_energy() const {
 void System::decomposed_impulse() {
   const std::vector<double> all = comm::all_gather(impulse_terms_);
   impulse_terms_.clear();
+  const std::vector<LoadSlot>& loads = loads_;
   const size_t nl = loads.size();
-  impulse_work_ = by_load(all, decomp->ranks, nl, [&](int r, size_t l) {
+  impulse_work_ = by_load(all, disc_.decomp_->ranks, nl, [&](int r, size_t l) {
     const int comps = (loads[l].prescribed & 1) + (loads[l].prescribed >> 1 & 1);
     return static_cast<size_t>(load_owned_[static_cast<size_t>(r) * nl + l]) * static_cast<size_t>(comps);
   }, impulse_work_);
 }
 
 size_t System::total_points() const { return comm::sum(static_cast<uint64_t>(owned_end() - owned_begin())); }
-size_t System::total_directed_bonds() const { return comm::sum(static_cast<uint64_t>(bonds.size())); }
-size_t System::total_precrack_bonds() const { return comm::sum(static_cast<uint64_t>(precrack_bonds)); }
-size_t System::total_broken_directed() const { return comm::sum(static_cast<uint64_t>(broken_directed)); }
+size_t System::total_directed_bonds() const { return comm::sum(static_cast<uint64_t>(bonds().size())); }
+size_t System::total_precrack_bonds() const { return comm::sum(static_cast<uint64_t>(disc_.precrack_bonds())); }
+size_t System::total_broken_directed() const { return comm::sum(static_cast<uint64_t>(counters_.broken_directed)); }
 
 std::optional<double> System::global_initiation_time() const {
   const double inf = std::numeric_limits<double>::infinity();
-  const double t = comm::min(initiation_time ? *initiation_time : inf);
+  const double t = comm::min(counters_.initiation_time ? *counters_.initiation_time : inf);
   return t < inf ? std::optional<double>(t) : std::nullopt;
 }
 
 // The owned points' non-zero damage, gathered on rank 0 by index.
 std::vector<double> System::grid_damage() {
   const std::vector<double>& D = damage();
+  const std::optional<Decomposition>& decomp = disc_.decomp_;
   if (!decomp) return D;
   std::vector<double> val;
   std::vector<uint64_t> idx;
@@ -198,7 +212,7 @@ std::vector<double> System::grid_damage() {
   const std::vector<double> all_val = comm::gather_to_root(val);
   const std::vector<uint64_t> all_idx = comm::gather_to_root(idx);
   if (!comm::root()) return {};
-  std::vector<double> G(grid_.n, 0.0);
+  std::vector<double> G(disc_.whole_.n, 0.0);
   for (size_t k = 0; k < all_idx.size(); ++k) G[all_idx[k]] = all_val[k];
   return G;
 }

@@ -223,7 +223,7 @@ public:
     if (split_ && flag >= 0 && !pending_) scatter(N_VGetArrayPointer(y_), *sys_);  // y_ is System::state where not split
     if (pending_) {
       failed_ = true;
-      if (!kept_.empty()) std::copy(kept_.begin(), kept_.end(), sys_->state.begin()), kept_.clear();  // ARKODE put its previous state there
+      if (!kept_.empty()) std::copy(kept_.begin(), kept_.end(), sys_->state().y().begin()), kept_.clear();  // ARKODE put its previous state there
       std::exception_ptr e = pending_;
       pending_ = nullptr;
       std::rethrow_exception(e);
@@ -290,7 +290,7 @@ public:
                         {"adaptive", adaptive_},
                         {"steps", steps_},
                         {"rejected_steps", 0},
-                        {"rhs_evaluations", sys_ ? sys_->rhs_evaluations : 0}};
+                        {"rhs_evaluations", sys_ ? sys_->counters().rhs_evaluations : 0}};
     if (!adaptive_) j["dt"] = dt_;
     if (mem_) {
       const Counts c = counts();
@@ -331,8 +331,8 @@ private:
     check(ERKStepSetInterpolantDegree(mem_, 0), "ERKStepSetInterpolantDegree");
     check(ERKStepSetPostprocessStepFn(mem_, &ArkodeErk::post_step), "ERKStepSetPostprocessStepFn");
     const System& S = *sys_;
-    fuse_ = !split_ && S.config().model.fracture && S.rhs_model->capabilities().fused_break_force &&
-            std::none_of(S.loads.begin(), S.loads.end(), [](const LoadSlot& L) { return L.prescribed != 0; });
+    fuse_ = !split_ && S.config().model.fracture && S.model().capabilities().fused_break_force &&
+            std::none_of(S.loads().begin(), S.loads().end(), [](const LoadSlot& L) { return L.prescribed != 0; });
     ahead_ = false;
     if (fuse_) next_a_.assign(2 * S.n(), 0.0);
     if (!adaptive_) {
@@ -460,7 +460,7 @@ private:
         self->ahead_ = false;
         self->sys_->acceleration(t, Y, F + m);
       }
-      if (self->uncount_) --self->sys_->rhs_evaluations, self->uncount_ = false;  // counted before the checkpoint
+      if (self->uncount_) self->sys_->uncount_evaluation(), self->uncount_ = false;  // counted before the checkpoint
       if (first) self->first_counted_ = true;
       return 0;
     } catch (...) {
@@ -478,8 +478,8 @@ private:
       if (self->split_) {
         self->scatter(Y, S);
         if (!S.config().model.fracture) S.exchange_halo(S.u());  // break_bonds fills the ghosts where it runs
-      } else if (Y != S.state.data()) {
-        std::copy(Y, Y + S.state.size(), S.state.begin());  // not in 6.4: y is the state
+      } else if (Y != S.state().y().data()) {
+        std::copy(Y, Y + S.state().y().size(), S.state().y().begin());  // not in 6.4: y is the state
       }
       self->accepted(t);
       self->first_counted_ = self->fuse_;
@@ -494,7 +494,7 @@ private:
       return 0;
     } catch (...) {
       self->pending_ = std::current_exception();
-      if (!self->split_) self->kept_ = S.state;  // ARKODE overwrites it with its previous step's state
+      if (!self->split_) self->kept_ = S.state().y();  // ARKODE overwrites it with its previous step's state
       return -1;
     }
   }
@@ -535,9 +535,9 @@ private:
   // The serial vector over System::state on one process; over MPI ranks the parallel vector over
   // the owned points (header comment). Either way with pdlab's operations (arkode_vector.hpp).
   void make_vector(System& sys) {
-    split_ = sys.decomp.has_value();
+    split_ = sys.decomposition().has_value();
     if (!split_) {
-      y_ = N_VMake_Serial(static_cast<sunindextype>(4 * sys.n()), sys.state.data(), ctx_);
+      y_ = N_VMake_Serial(static_cast<sunindextype>(4 * sys.n()), sys.state().y().data(), ctx_);
       if (!y_) throw std::runtime_error("arkode: N_VMake_Serial failed");
       arkode_ops::install(y_, false, adaptive_);  // clones copy the operations
       return;

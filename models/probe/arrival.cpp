@@ -25,9 +25,9 @@ double travel_time(const System& S, const std::array<double, 2>& a, const std::a
   double sum = 0;
   for (int k = 0; k <= n; ++k) {
     const double f = static_cast<double>(k) / n;
-    const MaterialProps m = S.material->at(a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1]));
+    const MaterialProps m = S.model().material().at(a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1]));
     const double w = (k == 0 || k == n) ? 0.5 : 1.0;
-    sum += w / S.rhs_model->wave_speed(m.E, m.rho);
+    sum += w / S.model().rhs().wave_speed(m.E, m.rho);
   }
   return sum * L / n;
 }
@@ -116,10 +116,10 @@ void check_point(const ParamValues& p, const ExperimentConfig& c, Section& s) {
 void register_arrival_probe() {
   using K = ParamSpec::Kind;
   std::vector<ParamSpec> params = {
-      {"point", K::Reals, std::nullopt, "m", "[x, y] on the plate; the nearest grid point is watched", std::nullopt,
-       std::nullopt, {}, false, 2},
-      {"threshold", K::Real, std::nullopt, "m/s", "the speed |v| whose first crossing is the arrival", 0.0, std::nullopt,
-       {}, /*min_exclusive=*/true},
+      {.name = "point", .kind = K::Reals, .unit = "m", .doc = "[x, y] on the plate; the nearest grid point is watched",
+       .size = 2},
+      {.name = "threshold", .kind = K::Real, .unit = "m/s", .doc = "the speed |v| whose first crossing is the arrival",
+       .min = 0.0, .min_exclusive = true},
   };
   Registry<Probe>::instance().add(
       {.name = "arrival",

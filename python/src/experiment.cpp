@@ -66,9 +66,10 @@ pyb::dict check(const ExperimentConfig& cfg, int threads) {
     stable = S.stable_dt();
     dt = cfg.time.dt ? *cfg.time.dt : *cfg.time.safety * stable;
     steps = fixed_step_count(stop_times(cfg, dt), dt);
-    n = S.n(), directed = S.bonds.size(), precrack = S.precrack_bonds;
-    nx = S.points.nx, ny = S.points.ny, dx = S.points.dx, horizon = S.horizon;
-    full = S.points.full_grid(), area = body_area(S.points), pieces = count_pieces(S.points);
+    n = S.n(), directed = S.bonds().size(), precrack = S.disc().precrack_bonds();
+    const Lattice& L = *S.disc().lattice();  // every body today lies on one (model.hpp)
+    nx = L.nx, ny = L.ny, dx = L.dx, horizon = S.horizon();
+    full = L.full, area = body_area(S.points()), pieces = count_pieces(S.points());
     est = estimated_seconds(cfg, static_cast<double>(steps) * static_cast<double>(directed), omp_get_max_threads());
   }
   if (cfg.time.dt && dt > stable && !cfg.time.allow_unstable)

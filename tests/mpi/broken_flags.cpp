@@ -54,7 +54,7 @@ int run(int argc, char** argv) {
   if (stop_at > 0) opt.stop_requested = [&] { return ++polls == stop_at; };
   const ExperimentConfig cfg = load_experiment(resume ? (std::filesystem::path(out) / kResolvedConfig).string() : argv[1], sets);
   opt.on_finish = [&](const System& S) {
-    const std::vector<double> mine(S.bonds.broken.begin(), S.bonds.broken.end());
+    const std::vector<double> mine(S.bonds().broken.begin(), S.bonds().broken.end());
     const std::vector<double> all = comm::gather_to_root(mine);
     if (!comm::root()) return;
     std::ofstream f(out + "/broken.bin", std::ios::binary);

@@ -54,22 +54,23 @@ int check_experiment(const CheckArgs& a) {
   const double dt = cfg.time.dt ? *cfg.time.dt : *cfg.time.safety * stable;
   const long steps = fixed_step_count(stop_times(cfg, dt, S.load_breakpoints()), dt);
   std::cout << "# resolved configuration of " << a.file << "\n" << to_toml(cfg.raw) << "\n";
-  if (S.points.full_grid())
-    fmt::print("points:          {} ({} x {}, grid covers {:.6g} x {:.6g} m)\n", S.n(), S.points.nx, S.points.ny,
-               S.points.nx * S.points.dx, S.points.ny * S.points.dx);
-  else
+  if (const auto& L = S.disc().lattice(); L && L->full)
+    fmt::print("points:          {} ({} x {}, grid covers {:.6g} x {:.6g} m)\n", S.n(), L->nx, L->ny, L->length(), L->width());
+  else if (L)
     fmt::print("points:          {} (of a {} x {} lattice from ({:.6g}, {:.6g}) m, covering {:.6g} x {:.6g} m)\n", S.n(),
-               S.points.nx, S.points.ny, S.points.x0, S.points.y0, S.points.nx * S.points.dx, S.points.ny * S.points.dx);
-  const size_t pieces = count_pieces(S.points);
-  fmt::print("body:            area covered {:.6g} m^2, {} piece{}\n", body_area(S.points), pieces, pieces == 1 ? "" : "s");
+               L->nx, L->ny, L->x0, L->y0, L->length(), L->width());
+  else
+    fmt::print("points:          {}\n", S.n());
+  const size_t pieces = count_pieces(S.points());
+  fmt::print("body:            area covered {:.6g} m^2, {} piece{}\n", body_area(S.points()), pieces, pieces == 1 ? "" : "s");
   fmt::print("bonds:           {} intact pairs ({} directed, {} removed by pre-cracks)\n",
-             (S.bonds.size() - S.precrack_bonds) / 2, S.bonds.size(), S.precrack_bonds);
-  fmt::print("horizon:         {:.6g} m\n", S.horizon);
+             (S.bonds().size() - S.disc().precrack_bonds()) / 2, S.bonds().size(), S.disc().precrack_bonds());
+  fmt::print("horizon:         {:.6g} m\n", S.horizon());
   fmt::print("stable dt:       {:.6g} s (Silling & Askari 2005)\n", stable);
   fmt::print("dt:              {:.6g} s = {:.3f} x stable{}\n", dt, dt / stable,
              dt > stable && !cfg.time.allow_unstable ? "  -- REFUSED: above the stable estimate" : "");
   fmt::print("steps:           {}\n", steps_line(cfg, steps));
-  const double est = estimated_seconds(cfg, static_cast<double>(steps) * static_cast<double>(S.bonds.size()),
+  const double est = estimated_seconds(cfg, static_cast<double>(steps) * static_cast<double>(S.bonds().size()),
                                        omp_get_max_threads());
   fmt::print("estimated run:   {:.1f} s on {} threads\n", est, omp_get_max_threads());
   if (cfg.time.dt && dt > stable && !cfg.time.allow_unstable) return kExitInput;

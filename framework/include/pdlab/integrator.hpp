@@ -1,8 +1,10 @@
-// Time integrators are plugins: they advance a System's state to a stop time. After every
-// accepted step they break bonds on the accepted displacement (System::break_bonds, or a pass
-// that breaks and evaluates: System::break_and_accelerate, System::fused_verlet_step) and call
-// System::step_accepted, which sets the motion loads' prescribed u and v on their points and then
-// runs System::after_step (the observers). The driver (run.cpp) never knows which integrator runs. Fixed-step methods derive from
+// Time integrators are plugins: they advance a System's state (State::y(): u and v of the held
+// points) to a stop time. After every accepted step they break bonds on the accepted
+// displacement (System::break_bonds, or a pass that breaks and evaluates:
+// System::break_and_accelerate, System::fused_verlet_step) and then call System::step_accepted,
+// which sets the motion loads' prescribed u and v on their points (System::enforce_motion) and
+// then runs the after-step hook (System::set_after_step: the driver's observers). The driver
+// (run.cpp) never knows which integrator runs. Fixed-step methods derive from
 // FixedStepIntegrator, which owns the time grid and the landing on stop times; they write one
 // step.
 #pragma once
@@ -30,10 +32,11 @@ public:
   virtual nlohmann::json stats() const = 0;
 
   // Checkpoints (checkpoint.hpp). An integrator that can continue bit-identically from a saved
-  // state says so and saves what it holds beyond System::state (which the driver saves): its
-  // scalars in `scalars` (JSON numbers round-trip doubles exactly) and its arrays in `arrays`.
-  // save_state is called between accepted steps (from System::after_step or after advance_to);
-  // restore_state after init() on a System whose state is already restored. Integrators that
+  // state says so and saves what it holds beyond the System's state and counters (which the
+  // checkpoint observer saves, checkpointing.cpp): its scalars in `scalars` (JSON numbers
+  // round-trip doubles exactly) and its arrays in `arrays`. save_state is called between accepted
+  // steps (from the after-step hook, or after advance_to); restore_state after init(), both inside
+  // System::restore, on a System whose state and broken flags are already restored. Integrators that
   // cannot restart keep these defaults, and the driver refuses --checkpoint-interval / --resume.
   virtual bool can_checkpoint() const { return false; }
   // Runs over MPI ranks (docs/scaling.md): an integrator that advances a decomposed System (its
@@ -91,7 +94,7 @@ public:
   double time() const override { return grid_.t; }
   long steps() const override { return steps_; }
   nlohmann::json stats() const override {
-    return {{"steps", steps_}, {"rejected_steps", 0}, {"rhs_evaluations", sys_ ? sys_->rhs_evaluations : 0}};
+    return {{"steps", steps_}, {"rejected_steps", 0}, {"rhs_evaluations", sys_ ? sys_->counters().rhs_evaluations : 0}};
   }
   bool can_checkpoint() const override { return true; }
   void save_state(nlohmann::json& s, std::vector<double>& arrays) const override {

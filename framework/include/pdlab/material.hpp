@@ -18,6 +18,9 @@ public:
   // The law along axis (0 = x, 1 = y) from `low` (t = 0) to low + extent (t = 1) [m].
   MaterialField(std::unique_ptr<GradientLaw> law, int axis, double extent, PropsSpec from, PropsSpec to, double low = 0);
   MaterialProps at(double x, double y) const;
+  // The region whose law gives the material at (x, y): its index in add_region's order (the last
+  // holding the point), -1 where the base law does.
+  int32_t region_at(double x, double y) const;
   const GradientLaw& law() const { return *base_.law; }
   // A region's own law (later regions win where they overlap).
   void add_region(std::unique_ptr<Shape> where, std::unique_ptr<GradientLaw> law, int axis, double low, double extent,

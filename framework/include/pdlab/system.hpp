@@ -1,8 +1,11 @@
-// The assembled problem an integrator advances: points, bonds, loads, and the state
-// y = [u (2n), v (2n)], interleaved (x, y) per point. Built once from an ExperimentConfig.
-// The right-hand side is u'' = a(t, u): the PD plugin's internal accelerations plus the force
-// loads' body force densities / rho (each load's per point, Load::force_density); the prescribed
-// components of a motion load's points get its prescribed acceleration instead (Load::motion).
+// The assembled problem an integrator advances, built once from an ExperimentConfig and made of
+// parts with one owner each: the discretization (discretization.hpp: points, material, bonds,
+// lattice; fixed after set-up), the force model (force_model.hpp), the loads, the state
+// (state.hpp: y = [u (2n), v (2n)], interleaved (x, y) per held point, and the broken flags) and
+// the counters. The right-hand side is u'' = a(t, u): the PD plugin's internal accelerations plus
+// the force loads' body force densities / rho (each load's per point, Load::force_density); the
+// prescribed components of a motion load's points get its prescribed acceleration instead
+// (Load::motion).
 #pragma once
 #include <atomic>
 #include <functional>
@@ -13,10 +16,13 @@
 
 #include "pdlab/config.hpp"
 #include "pdlab/decomposition.hpp"
+#include "pdlab/discretization.hpp"
+#include "pdlab/force_model.hpp"
 #include "pdlab/error.hpp"
 #include "pdlab/material.hpp"
 #include "pdlab/model.hpp"
 #include "pdlab/plugins.hpp"
+#include "pdlab/state.hpp"
 
 namespace pdlab {
 
@@ -41,30 +47,43 @@ std::optional<InputError> decomposition_refusal(const ExperimentConfig& cfg, int
 
 class System {
 public:
+  // Builds every part from the configuration: the discretization (lattice, material, the
+  // decomposition under mpirun, bonds, pre-cracks, unbreakable bonds), the force model set up on
+  // it, the loads and a zero state. Throws InputError on a configuration it cannot build.
   explicit System(const ExperimentConfig& cfg);
+  // Not copied or moved: the model and the state's views refer into it.
+  System(const System&) = delete;
+  System& operator=(const System&) = delete;
 
   const ExperimentConfig& config() const { return cfg_; }
-  Points points;
-  BondFamily bonds;
-  double horizon = 0;
-  std::unique_ptr<MaterialField> material;
-  std::unique_ptr<MicromodulusKernel> kernel;
-  std::unique_ptr<BondRule> rule;
-  std::unique_ptr<BondFailure> failure;
-  std::unique_ptr<RightHandSide> rhs_model;
-  std::vector<LoadSlot> loads;
-  std::vector<uint8_t> near_tip;      // within one horizon of a pre-crack tip
-  std::vector<uint8_t> crack_seed;    // next to a pre-crack (the crack-tip search starts here)
-  size_t precrack_bonds = 0;          // directed bonds removed by pre-cracks
 
-  size_t n() const { return points.n; }
-  // Every point under a load, sorted, once each.
+  // --- the parts: who owns what ---
+  // The discretized body, fixed after construction (discretization.hpp).
+  const Discretization& disc() const { return disc_; }
+  // The force model over it (force_model.hpp). Its passes on the System's state go through the
+  // calls below, which count and time them; a direct call on the facade counts nothing.
+  const ForceModel& model() const { return model_; }
+  ForceModel& model() { return model_; }
+  // The state: u, v and the broken flags, with owned and held views (state.hpp). The integrator
+  // writes u and v; the broken flags change only through the passes below, set_broken, restore.
+  const State& state() const { return state_; }
+  State& state() { return state_; }
+  // This rank's counts (state.hpp); the whole body's are the total_* below.
+  const Counters& counters() const { return counters_; }
+  // The loads (one per [[load]] table) with their held points.
+  const std::vector<LoadSlot>& loads() const { return loads_; }
+
+  // Shorthands for the discretization's held points, their families, the horizon [m].
+  const Points& points() const { return disc_.points(); }
+  const BondFamily& bonds() const { return disc_.bonds(); }
+  double horizon() const { return disc_.uniform_horizon(); }
+  size_t n() const { return disc_.n(); }
+  double* u() { return state_.u(); }
+  double* v() { return state_.v(); }
+  const double* u() const { return state_.u(); }
+  const double* v() const { return state_.v(); }
+  // Every point under a load, sorted, once each (held indices).
   const std::vector<uint32_t>& loaded_points() const { return load_points_; }
-  std::vector<double> state;  // [u, v], 4n
-  double* u() { return state.data(); }
-  double* v() { return state.data() + 2 * points.n; }
-  const double* u() const { return state.data(); }
-  const double* v() const { return state.data() + 2 * points.n; }
 
   // Silling & Askari (2005): dt_i = sqrt(2 rho_i / sum_j V_j c_ij / |xi_ij|), minimum over points;
   // a load with a stiffness k_i (a spring) adds k_i / 2 to the sum (system.cpp derives it).
@@ -83,7 +102,8 @@ public:
   // where the model offers it (RightHandSide::Capabilities::fused_verlet), a holding a(n) and then
   // a(n+1):  v += kick0 a;  u += drift v;  break bonds at u;  a = a(t1, u);  v += kick1 a.
   // Bit for bit the same as those operations in turn (velocity_verlet.cpp). Checks the new state
-  // for NaN and Inf on the way. Returns false, having done nothing, where the model does not fuse.
+  // for NaN and Inf on the way. Returns false, having done nothing, where the model does not fuse
+  // or the System is decomposed (the halo exchange comes between the drift and the force pass).
   bool fused_verlet_step(double t1, double kick0, double drift, double kick1, double* a);
   // An integrator that checked its new state for NaN/Inf on the way says what it found.
   void set_state_check(bool nonfinite) { state_check_ = nonfinite ? StateCheck::nonfinite : StateCheck::finite; }
@@ -100,11 +120,14 @@ public:
   // strain_energy_density() then use it until the next evaluation.
   void want_strain_energy_at(double t) { energy_wanted_t_ = t; }
   // What an integrator calls after every accepted step (t the step's end): the motion loads'
-  // prescribed u and v are set on their points, then after_step runs.
+  // prescribed u and v are set on their points (enforce_motion), then the after-step hook runs
+  // with the state as it now stands.
   void step_accepted(long step, double t);
-  // Called by step_accepted with the full state; observers (probes, work, fault checks) hang
-  // here. Throws UnstableError to stop the run.
-  std::function<void(long step, double t, const double* u, const double* v)> after_step;
+  // The after-step hook (the driver hangs the observers' step() here: probes, work of loads, fault
+  // checks, interrupts, checkpoints). May throw UnstableError or another exception to stop the
+  // run; it propagates out of the integrator's advance_to.
+  using AfterStep = std::function<void(long step, double t, const double* u, const double* v)>;
+  void set_after_step(AfterStep f) { after_step_ = std::move(f); }
   // The velocities at t0: initial_velocity loads and the motion loads' v(t0).
   void apply_initial_velocity(double t0, double* v) const;
   // Sets the prescribed components of the motion loads' points to u(t), v(t); the kinetic energy
@@ -119,43 +142,49 @@ public:
     impulse_work_ = 0;
     return w;
   }
+  // An evaluation an integrator made and then discarded (counted, then taken back).
+  void uncount_evaluation() { --counters_.rhs_evaluations; }
+  // The stepping's model time starts from zero (the set-up's evaluations are not the run's).
+  void reset_model_time() { counters_.model_seconds = 0; }
 
-  // --- counters ---
-  long rhs_evaluations = 0;
-  // Wall time spent inside acceleration, break_bonds, break_and_accelerate and verlet_step [s]:
-  // the model and the point updates folded into it. The rest of a run's stepping is the
-  // framework's (loads' power, observers, samples, output). Two clock reads per call.
-  double model_seconds = 0;
-  // Of model_seconds, the wall time spent in exchange_halo (decomposed runs) [s].
-  double halo_seconds = 0;
-  size_t broken_directed = 0;  // by fracture (not pre-cracks)
-  std::optional<double> initiation_time;
+  // --- a checkpoint's restore, and broken flags from outside ---
+  // The System as a checkpoint saved it (state.hpp, SavedSystem): its state and broken flags,
+  // the model set up again on them (RightHandSide::setup); then `restart` runs (the integrator's
+  // init on the restored state: the evaluations it takes re-create what the saved run had, so
+  // they are not counted); then the counters are the saved ones. Throws std::runtime_error where
+  // the arrays' sizes are not this System's.
+  void restore(const SavedSystem& saved, const std::function<void()>& restart = {});
+  // Replaces the broken flags (one per directed bond of bonds(); twins must agree) and sets the
+  // model up on them again; the damage field is recounted at its next use (a test's cut bonds).
+  void set_broken(std::vector<uint8_t> broken);
 
   // --- MPI domain decomposition (decomposition.hpp, comm.hpp) ---
-  // This rank's part of a plate decomposed over two or more MPI ranks; nullopt on one process.
-  // Where set, `points` (and n()), `bonds`, `state` and the loads' point lists are the held
-  // points': the owned rows [owned_begin(), owned_end()), the ghost rows within the bond search
-  // radius on either side, and the whole plate's anchor point (Points::anchor) appended last where
-  // it lies outside them; points.nx and points.ny stay the whole plate's, and grid() is the whole
-  // plate's points. The ghosts' families are empty. Their displacements are their owners': every
-  // evaluation (acceleration, break_bonds, break_and_accelerate) first copies them in
-  // (exchange_halo, the anchor's by broadcast); their velocities are integrated from their own
-  // bond-less accelerations and are not their owners' (nothing sums them). Quantities of the
-  // whole plate are reductions over the owned points: energies, the loads' power and impulse
-  // work as sums in the order one process takes them (bit for bit), counts as integer sums, the
-  // stable step as a minimum. Directed bonds whose twin lies in a ghost's (empty) row have
-  // twin = BondFamily::kNoTwin.
-  std::optional<Decomposition> decomp;
-  // The whole plate's grid and material (every rank holds it); on one process, `points`.
-  const Points& grid() const { return decomp ? grid_ : points; }
-  size_t owned_begin() const { return decomp ? decomp->owned_begin : 0; }
-  size_t owned_end() const { return decomp ? decomp->owned_end : points.n; }
+  // Over two or more ranks each rank's System holds its part of the body: the held points (its
+  // owned rows [owned_begin(), owned_end()), the ghost rows within the bond search radius on
+  // either side, and the whole body's anchor point, Points::anchor, appended last where it lies
+  // outside them). points() (and n()), bonds(), state() and the loads' point lists are the held
+  // points'; points().nx and ny, disc().lattice() and grid() are the whole body's. The ghosts'
+  // families are empty, and directed bonds whose twin lies in a ghost's row have
+  // twin = BondFamily::kNoTwin. The ghosts' displacements are their owners': acceleration and
+  // break_and_accelerate, and break_bonds where fracture is on, first copy them in (exchange_halo;
+  // the anchor's by broadcast from its owner). Their velocities are integrated from their own
+  // bond-less accelerations (loads only) and are not their owners' (nothing reads them).
+  // Quantities of the whole body are reductions over the owned points: the energies, the loads'
+  // power, the spring energy and the impulse work as sums in the order one process takes them
+  // (bit for bit), the counts as integer sums, the stable step as a minimum, the initiation time
+  // as the earliest.
+  const std::optional<Decomposition>& decomposition() const { return disc_.decomposition(); }
+  bool decomposed() const { return disc_.decomposition().has_value(); }
+  // The whole body's points and material (every rank holds them); on one process points().
+  const Points& grid() const { return disc_.whole(); }
+  size_t owned_begin() const { return disc_.owned().begin; }
+  size_t owned_end() const { return disc_.owned().end; }
   // The ghosts' displacements (and the anchor's) in u from their owners' (all ranks at once).
   void exchange_halo(double* u);
   // The ghosts' values of a per-point array (data[comps i + c]) from their owners'.
   void exchange_points(double* data, size_t comps);
-  // The loaded points of the whole plate (global indices, sorted); on one process loaded_points().
-  const std::vector<uint32_t>& grid_loaded_points() const { return decomp ? grid_load_points_ : load_points_; }
+  // The loaded points of the whole body (global indices, sorted); on one process loaded_points().
+  const std::vector<uint32_t>& grid_loaded_points() const { return decomposed() ? grid_load_points_ : load_points_; }
   // Global sums over ranks of the owned points' counts: points, directed bonds, pre-cut bonds,
   // bonds broken by fracture. On one process the local counts.
   size_t total_points() const;
@@ -164,7 +193,7 @@ public:
   size_t total_broken_directed() const;
   // The earliest initiation time of all ranks.
   std::optional<double> global_initiation_time() const;
-  // The damage field of the whole plate on rank 0, in grid order (empty on the other ranks);
+  // The damage field of the whole body on rank 0, in grid order (empty on the other ranks);
   // damage() on one process.
   std::vector<double> grid_damage();
 
@@ -174,9 +203,6 @@ public:
   // bit what a full recount gives.
   const std::vector<double>& damage();
   void damage(std::vector<double>& D) { D = damage(); }
-  // After writing bonds.broken from outside (a checkpoint's restore, a test): the right-hand side
-  // rebuilds what it derived from the bonds, and the damage field is recounted at its next use.
-  void bonds_changed();
   void strain_energy_density(std::vector<double>& W) const;
   double kinetic_energy() const;
   double strain_energy() const;
@@ -189,38 +215,50 @@ public:
   double spring_energy() const;
 
 private:
-  void decompose();
-  void map_loads_to_local();
-  double decomposed_load_power(double t, const double* v) const;
-  double decomposed_spring_energy() const;
-  // The view the per-point hooks of load L read (Load::PointView).
-  Load::PointView view(const LoadSlot& L, const double* uu, const double* vv) const { return {L.idx, points, uu, vv}; }
-  void decomposed_impulse();
-  Points grid_;
-  std::vector<uint32_t> grid_load_points_;
-  std::vector<double> impulse_terms_;   // decomposed: this step's impulse work of the owned points
-  std::vector<uint64_t> load_owned_;    // decomposed: owned points of load L on rank r at [r * loads + L]
-  mutable std::vector<double> power_terms_;
+  // Set-up (system.cpp, system_decomposed.cpp), in this order.
   void build_grid();
   void build_material();
+  void decompose();
   void build_bonds();
   void cut_precracks();
   void mark_unbreakable();
-  void build_loads();
   void setup_model();
+  void build_loads();
+  void map_loads_to_local();
   RightHandSide::SetupContext model_context();
+  // After the broken flags changed from outside: the model is set up on them again, and the
+  // damage field is recounted at its next use.
+  void bonds_changed();
+
+  double decomposed_load_power(double t, const double* v) const;
+  double decomposed_spring_energy() const;
+  void decomposed_impulse();
+  // The view the per-point hooks of load L read (Load::PointView).
+  Load::PointView view(const LoadSlot& L, const double* uu, const double* vv) const { return {L.idx, disc_.points_, uu, vv}; }
   void add_loads(double t, const double* u, double* a);
   // Counts the pass's broken bonds and sets initiation_time at the first one near a tip.
   void record_breaks(double t, size_t nb);
   size_t tip_rows_broken() const;  // broken bonds (pre-cracks included) in the rows of near_tip points
-  size_t tip_broken_ = 0;          // tip_rows_broken() after the last pass, set-up or bonds_changed
   // An evaluation that does not leave the strain energy of S.u() behind.
   void evaluation_without_energy() { energy_valid_ = false; }
   // The model's pass(es) for a at u, without loads: precompute then force, or the fused
   // break + force pass; returns directed bonds broken (0 when `breaking` is false).
   size_t model_evaluation(double t, const double* u, double* a, bool breaking);
+
   ExperimentConfig cfg_;
+  Discretization disc_;
+  ForceModel model_;
+  State state_;
+  Counters counters_;
+  std::vector<LoadSlot> loads_;
+  AfterStep after_step_;
+
   std::vector<uint32_t> load_points_;  // points under any load, sorted, once each
+  std::vector<uint32_t> grid_load_points_;
+  std::vector<double> impulse_terms_;   // decomposed: this step's impulse work of the owned points
+  std::vector<uint64_t> load_owned_;    // decomposed: owned points of load L on rank r at [r * loads + L]
+  mutable std::vector<double> power_terms_;
+  size_t tip_broken_ = 0;              // tip_rows_broken() after the last pass, set-up or bonds_changed
   std::vector<double> v_half_;         // their v + kick0 a during verlet_step (2 per point)
   double impulse_work_ = 0;
   StateCheck state_check_ = StateCheck::unchecked;

@@ -63,7 +63,7 @@ Checkpoint save_checkpoint(const RunContext& c) {
   auto& m = ck.meta;
   m["version"] = kCheckpointVersion;
   m["source_file"] = c.source_file;
-  m["points"] = S.n(), m["directed_bonds"] = S.bonds.size(), m["integrator"] = c.cfg.time.integrator, m["dt"] = c.dt;
+  m["points"] = S.n(), m["directed_bonds"] = S.bonds().size(), m["integrator"] = c.cfg.time.integrator, m["dt"] = c.dt;
   m["step"] = c.integ.steps(), m["time"] = c.integ.time();
   c.ranks.describe_part(m);  // over MPI ranks its part of the plate: its strip
   nlohmann::json is;
@@ -71,13 +71,13 @@ Checkpoint save_checkpoint(const RunContext& c) {
   c.integ.save_state(is, ia);
   m["integrator_state"] = is;
   ck.put("integrator", ia);
-  ck.put("state", S.state);
-  ck.put("broken", S.bonds.broken);
-  m["rhs_evaluations"] = S.rhs_evaluations, m["broken_directed"] = S.broken_directed;
-  m["initiation_time"] = json_or_null(S.initiation_time);
+  ck.put("state", S.state().y());
+  ck.put("broken", S.bonds().broken);
+  m["rhs_evaluations"] = S.counters().rhs_evaluations, m["broken_directed"] = S.counters().broken_directed;
+  m["initiation_time"] = json_or_null(S.counters().initiation_time);
   m["stop_index"] = c.stop_index;
   m["wall_time_s"] = c.wall_time();
-  m["model_time_s"] = c.model_before + S.model_seconds;
+  m["model_time_s"] = c.model_before + S.counters().model_seconds;
   nlohmann::json obs = nlohmann::json::object();
   for (const Observer* o : c.observers) {
     nlohmann::json j;

@@ -150,7 +150,7 @@ public:
     sys_ = &c.sys;
     if (c.resumed) return;
     tracks_.clear();
-    for (const auto& cs : c.cfg.cracks) tracks_.push_back(make_track(cs, c.sys.points));
+    for (const auto& cs : c.cfg.cracks) tracks_.push_back(make_track(cs, c.sys.points()));
     broken_ = c.sys.total_broken_directed();
     measure(c, c.integ.time(), true);
   }
@@ -243,7 +243,7 @@ public:
                         {"max_speed", t.max_speed}, {"angle", json_or_null(tip_angle(t))},
                         {"branch_time", json_or_null(t.branch_time)},
                         {"branch_point", t.branch_time ? point_json(t.branch_at) : json(nullptr)},
-                        {"G0", c.sys.material->at(t.position[0], t.position[1]).G0}});
+                        {"G0", c.sys.model().material().at(t.position[0], t.position[1]).G0}});
       }
       json path = json::array();
       if (k < paths_.size())
@@ -258,7 +258,7 @@ public:
     cj["path_time"] = c.integ.time();
     // Energy dissipated (energy.cpp: work + initial energy - kinetic - strain) per unit of new
     // crack area, beside the tips' G0.
-    const double area = growth * c.sys.points.thickness;
+    const double area = growth * c.sys.points().thickness;
     const bool have = s.contains("energy") && s["energy"].contains("dissipated") && area > 0;
     cj["dissipated_energy_per_area"] = have ? json(s["energy"]["dissipated"].get<double>() / area) : json(nullptr);
     s["crack"] = cj;
@@ -277,7 +277,7 @@ private:
       const auto& cs = c.cfg.cracks[k];
       const std::vector<uint8_t> region = crack_region(P, D, level, cs.from, cs.to);
       for (Tip& tip : tracks_[k].tips) {
-        const auto f = damage_front(P, D, level, region, tip.end, tip.dir, tip.other, c.sys.horizon);
+        const auto f = damage_front(P, D, level, region, tip.end, tip.dir, tip.other, c.sys.horizon());
         const double front = f ? f->distance : tip.front0;
         if (initial) tip.front0 = front;
         if (front - tip.front0 > tip.growth) tip.growth = front - tip.front0, tip.position = f->position;
@@ -287,7 +287,7 @@ private:
         tip.speed = least_squares_slope(tip.samples);
         if (t - tip.samples.front().first >= window * (1 - 1e-9)) tip.max_speed = std::max(tip.max_speed, tip.speed);
         if (!tip.branch_time && tip.growth > 0)
-          if (const auto b = branch_point(P, region, tip.end, tip.dir, tip.other, c.sys.horizon)) tip.branch_time = t, tip.branch_at = *b;
+          if (const auto b = branch_point(P, region, tip.end, tip.dir, tip.other, c.sys.horizon())) tip.branch_time = t, tip.branch_at = *b;
       }
     }
   }

@@ -28,7 +28,7 @@ public:
     const double t0 = c.integ.time();
     last_power_ = S.load_power(t0, S.v()), last_t_ = t0;
     e_floor_ref_ = K_ + U_ + S_;
-    good_state_ = S.state, good_t_ = t0, good_step_ = 0;
+    good_state_ = S.state().y(), good_t_ = t0, good_step_ = 0;
   }
 
   void step(RunContext& c, long, double t) override {
@@ -49,7 +49,7 @@ public:
                                       K_ + U_ + S_, c.cfg.time.energy_bound, work_, e_floor_ref_, c.integ.steps(), s.t,
                                       c.fault_cause),
                           c.integ.steps(), s.t);
-    good_state_ = S.state, good_t_ = s.t, good_step_ = c.integ.steps();
+    good_state_ = S.state().y(), good_t_ = s.t, good_step_ = c.integ.steps();
   }
 
   void columns(std::vector<HistoryColumn>& cols) override {

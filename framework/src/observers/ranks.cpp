@@ -38,39 +38,39 @@ private:
 }  // namespace
 
 std::optional<size_t> Ranks::owned_index(size_t grid_index) const {
-  if (!sys_.decomp) return grid_index;
-  const auto local = sys_.decomp->held_local(grid_index);
-  if (local && !sys_.decomp->owns(*local)) return std::nullopt;
+  if (!sys_.decomposition()) return grid_index;
+  const auto local = sys_.decomposition()->held_local(grid_index);
+  if (local && !sys_.decomposition()->owns(*local)) return std::nullopt;
   return local;
 }
 
 std::optional<double> Ranks::from_owner(std::optional<double> mine) const {
-  if (!sys_.decomp) return mine;
+  if (!sys_.decomposition()) return mine;
   const double none = -std::numeric_limits<double>::infinity();
   const double v = comm::max(mine ? *mine : none);  // the owner's value passes the maximum unchanged
   return v > none ? std::optional<double>(v) : std::nullopt;
 }
 
 int Ranks::agree(long step, const std::function<int()>& mine) const {
-  if (!sys_.decomp) return mine();
+  if (!sys_.decomposition()) return mine();
   if (step % kRankAgreementSteps != 0) return 0;
   return comm::max(mine());
 }
 
 std::unique_ptr<Ranks::FieldFile> Ranks::open_fields(const std::string& dir, const std::string& stem,
                                                      const FieldWriter::Reopen* reopen) const {
-  if (sys_.decomp) return std::make_unique<PartFile>(dir, sys_.points, *sys_.decomp, stem, reopen);
-  return std::make_unique<WholeFile>(dir, sys_.points, stem, reopen);
+  if (sys_.decomposition()) return std::make_unique<PartFile>(dir, sys_.points(), *sys_.decomposition(), stem, reopen);
+  return std::make_unique<WholeFile>(dir, sys_.points(), stem, reopen);
 }
 
 std::optional<std::string> Ranks::write_fields_once(const std::string& dir, const std::string& stem, double t,
                                                    const std::vector<FieldData>& fields) const {
-  if (sys_.decomp) {
-    PartFieldWriter(dir, sys_.points, *sys_.decomp, stem).write_snapshot(t, fields);
+  if (sys_.decomposition()) {
+    PartFieldWriter(dir, sys_.points(), *sys_.decomposition(), stem).write_snapshot(t, fields);
     return std::nullopt;
   }
   try {
-    FieldWriter(dir, sys_.points, stem).write_snapshot(t, fields);
+    FieldWriter(dir, sys_.points(), stem).write_snapshot(t, fields);
   } catch (const std::exception& e) {
     return std::string(e.what());
   }
@@ -78,8 +78,8 @@ std::optional<std::string> Ranks::write_fields_once(const std::string& dir, cons
 }
 
 std::string Ranks::write_checkpoint(const std::string& out_dir, long step, const Checkpoint& ck) const {
-  if (!sys_.decomp) return pdlab::write_checkpoint(out_dir, step, ck);
-  const Decomposition& d = *sys_.decomp;
+  if (!sys_.decomposition()) return pdlab::write_checkpoint(out_dir, step, ck);
+  const Decomposition& d = *sys_.decomposition();
   std::string error;
   try {
     write_checkpoint_part(out_dir, step, ck, d.rank, d.ranks);
@@ -93,12 +93,12 @@ std::string Ranks::write_checkpoint(const std::string& out_dir, long step, const
 }
 
 void Ranks::describe_part(nlohmann::json& meta) const {
-  if (sys_.decomp) meta["rank"] = sys_.decomp->rank, meta["ranks"] = sys_.decomp->ranks;
+  if (sys_.decomposition()) meta["rank"] = sys_.decomposition()->rank, meta["ranks"] = sys_.decomposition()->ranks;
 }
 
 std::string Ranks::checkpoint_words(const std::string& path, const std::string& out_dir) const {
-  if (!sys_.decomp) return fmt::format("{}, continue with: pdlab run --resume {}", path, out_dir);
-  const int p = sys_.decomp->ranks;
+  if (!sys_.decomposition()) return fmt::format("{}, continue with: pdlab run --resume {}", path, out_dir);
+  const int p = sys_.decomposition()->ranks;
   return fmt::format("{} (one file per rank, {} ranks), continue with: mpirun -np {} pdlab run --resume {}", path, p, p, out_dir);
 }
 

@@ -23,7 +23,7 @@ public:
     keep_ = c.result && (c.opt.keep_results || !c.writes_files());
     if (out.snapshots.empty() || out.fields.empty()) return;
     specs_.clear();
-    const std::vector<FieldSpec> all = run_fields(*c.sys.rhs_model);  // the framework's and the model's
+    const std::vector<FieldSpec> all = run_fields(c.sys.model().rhs());  // the framework's and the model's
     for (const auto& f : out.fields)
       for (const auto& spec : all)
         if (spec.name == f) specs_.push_back(spec);
@@ -34,7 +34,7 @@ public:
     if (keep_) {
       c.result->coordinates.resize(2 * c.sys.n());
       for (size_t i = 0; i < c.sys.n(); ++i)
-        c.result->coordinates[2 * i] = c.sys.points.x[i], c.result->coordinates[2 * i + 1] = c.sys.points.y[i];
+        c.result->coordinates[2 * i] = c.sys.points().x[i], c.result->coordinates[2 * i + 1] = c.sys.points().y[i];
     }
     if (!c.resumed && out.snapshots.front() <= 0) take(c, c.integ.time());
   }

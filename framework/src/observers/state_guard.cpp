@@ -19,8 +19,8 @@ public:
     uint32_t bad = 0;
     const System::StateCheck check = c.system.take_state_check();
     if (check == System::StateCheck::unchecked) {
-      const double* y = c.sys.state.data();
-      const long n = static_cast<long>(c.sys.state.size());
+      const double* y = c.sys.state().y().data();
+      const long n = static_cast<long>(c.sys.state().y().size());
 #pragma omp parallel for schedule(static) reduction(| : bad)
       for (long k = 0; k < n; ++k) bad |= nonfinite_bit(y[k]);
     } else {

@@ -39,7 +39,7 @@ public:
 private:
   // Over the owned points, in point order from rank to rank: the same sum on any rank count.
   static double momentum(const RunContext& c, int d) {
-    const Points& P = c.sys.points;
+    const Points& P = c.sys.points();
     const double* v = c.sys.v();
     return c.ranks.sum_owned([&](size_t i) { return P.rho[i] * P.vol[i] * v[2 * i + d]; });
   }
