@@ -540,15 +540,18 @@ void BM_arkode_whole_run(benchmark::State& st) {
 // ERKStep's vector operations of one Bogacki-Shampine step at a fixed step (SUNDIALS 6.4,
 // arkode.c / arkode_erkstep.c, with arkode.cpp's settings), on vectors of n entries, and the bytes
 // they name (8 per entry read or written):
-//   the error weights (a constant), ARKODE's check of the tolerances (a norm of y_n),
-//   stages 2..4: y = y_n + h sum a_ij F_j (2, 3, 4 vectors in), and the right-hand side's copy of
-//   v into f's first half (here: half a vector), the solution y_n + h sum b_j F_j (5 vectors in),
-//   the dense output's copy of y, f(t_n+1) into ARKODE's own f, y into y_n, and f(t_n+1) itself:
-//   v and the acceleration the hook's fused pass kept (arkode.cpp), half a vector each.
+//   ARKODE's check of the tolerances (a norm of y_n against the constant weights arkode.cpp
+//   writes once), stages 2..4: y = y_n + h sum a_ij F_j (2, 3, 4 vectors in) with the stage copy
+//   writing v into f's first half from the block in L1 (half a vector written), the solution
+//   y_n + h sum b_j F_j (5 vectors in), the dense output's copy of y, f(t_n+1) into ARKODE's own
+//   f, y into y_n, and f(t_n+1) itself: v and the acceleration the hook's fused pass kept
+//   (arkode.cpp), half a vector each, in one region. Parallel regions per step: 9 (the model's
+//   passes and the fault check add theirs in a run).
 struct VectorStep {
   SUNContext ctx = nullptr;
   N_Vector y = nullptr, yn = nullptr, ewt = nullptr, hist = nullptr, fn = nullptr, kept = nullptr;
   N_Vector F[4] = {};
+  pdlab::arkode_ops::StageCopy copy;
   explicit VectorStep(size_t n) {
     SUNContext_Create(nullptr, &ctx);
     y = N_VNew_Serial(static_cast<sunindextype>(n), ctx);
@@ -556,6 +559,8 @@ struct VectorStep {
     N_Vector* all[] = {&yn, &ewt, &hist, &fn, &kept, &F[0], &F[1], &F[2], &F[3]};
     for (N_Vector* v : all) *v = N_VClone(y);
     for (N_Vector v : {y, yn, ewt, hist, fn, kept, F[0], F[1], F[2], F[3]}) N_VConst(1e-3, v);
+    N_VConst(1e-300, ewt);
+    copy.y = N_VGetArrayPointer(y), copy.length = static_cast<sunindextype>(n), copy.stages = 4;
   }
   ~VectorStep() {
     for (N_Vector v : {y, yn, ewt, hist, fn, kept, F[0], F[1], F[2], F[3]}) N_VDestroy(v);
@@ -563,28 +568,31 @@ struct VectorStep {
   }
   // One step; returns the bytes its operations name.
   double step(double h) {
+    const pdlab::arkode_ops::StageCopyScope scope(copy);
     const size_t n = static_cast<size_t>(N_VGetLength(y)), half = n / 2;
+    double* Y = N_VGetArrayPointer(y);
     double c[5];
     N_Vector X[5];
-    N_VConst(1e-300, ewt);
     benchmark::DoNotOptimize(N_VWrmsNorm(yn, ewt));
-    double entries = 1 + 2;
+    double entries = 2;
     for (int is = 1; is < 4; ++is) {
       for (int j = 0; j < is; ++j) c[j] = h * 0.25 * (j + 1), X[j] = F[j];
       c[is] = 1.0, X[is] = yn;
       N_VLinearCombination(is + 1, c, X, y);
-      pdlab::arkode_ops::copy(N_VGetArrayPointer(y) + half, half, N_VGetArrayPointer(F[is]));
-      entries += is + 1 + 1 + 1;  // the combination, then the half copy's read and write
+      if (!copy.take(Y, N_VGetArrayPointer(F[is])))  // the right-hand side's copy (first step only)
+        pdlab::arkode_ops::copy(Y + half, half, N_VGetArrayPointer(F[is]));
+      entries += is + 1 + 1 + 0.5;  // the combination, then v's half written
     }
     for (int j = 0; j < 4; ++j) c[j] = h * 0.2, X[j] = F[j];
     c[4] = 1.0, X[4] = yn;
     N_VLinearCombination(5, c, X, y);
     N_VScale(1.0, y, hist);
+    copy.take(Y, N_VGetArrayPointer(F[0]));  // the first stage: never a stage's sum before it
+    pdlab::arkode_ops::copy2(Y + half, N_VGetArrayPointer(F[0]), N_VGetArrayPointer(kept), N_VGetArrayPointer(F[0]) + half,
+                             half);
     N_VScale(1.0, F[0], fn);
     N_VScale(1.0, y, yn);
-    pdlab::arkode_ops::copy(N_VGetArrayPointer(y) + half, half, N_VGetArrayPointer(F[0]));
-    pdlab::arkode_ops::copy(N_VGetArrayPointer(kept), half, N_VGetArrayPointer(F[0]) + half);
-    entries += 6 + 2 + 2 + 2 + 1 + 1;
+    entries += 6 + 2 + 2 + 2 + 2;
     return 8.0 * entries * static_cast<double>(n);
   }
 };

@@ -1,6 +1,7 @@
 // The ARKODE integrator plugin (models/integrator/arkode.cpp): temporal order of accuracy of its
 // explicit tables on a smooth elastic wave, parameter checking, adaptive runs on a cracked plate,
-// exact stop times, and exceptions from the observers crossing ARKODE's C frames.
+// exact stop times, exceptions from the observers crossing ARKODE's C frames, and the stage copy
+// of pdlab's vector operations.
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -15,13 +16,16 @@
 
 #include <fmt/core.h>
 #include <nlohmann/json.hpp>
+#include <nvector/nvector_serial.h>
 #include <omp.h>
+#include <sundials/sundials_context.h>
 
 #include "pdlab/config.hpp"
 #include "pdlab/error.hpp"
 #include "pdlab/integrator.hpp"
 #include "pdlab/simulation.hpp"
 #include "pdlab/system.hpp"
+#include "integrator/arkode_vector.hpp"
 
 using namespace pdlab;
 
@@ -548,4 +552,58 @@ TEST_CASE("arkode: an adaptive run resumed from a checkpoint at any kind of step
           "its step controller included") {
   check_resumes({}, true);  // Bogacki-Shampine, rtol 1e-5: error test failures
   check_resumes({"time.arkode.method=ARKODE_DORMAND_PRINCE_7_4_5", "time.arkode.rtol=1e-4"}, false);
+}
+
+// The stage copy (arkode_vector.hpp): a stage's sum into ERKStep's output vector y also writes y's
+// second half (v) into the first half of the F the right-hand side got after the same stage
+// before, with the same values the right-hand side's own copy would give; never where F is not
+// known yet, after the solution's sum, or once y was written again.
+TEST_CASE("arkode: a stage's sum copies v into the stage's F, exactly and only where F is known and current") {
+  SUNContext ctx = nullptr;
+  REQUIRE(SUNContext_Create(nullptr, &ctx) == 0);
+  const sunindextype n = 40002, half = n / 2;  // above the threads' minimum; half not a block multiple
+  N_Vector y = N_VNew_Serial(n, ctx);
+  arkode_ops::install(y, false, false);
+  N_Vector yn = N_VClone(y), F0 = N_VClone(y), F1 = N_VClone(y), ref = N_VClone(y);
+  double *Y = N_VGetArrayPointer(y), *Yn = N_VGetArrayPointer(yn), *f0 = N_VGetArrayPointer(F0),
+         *f1 = N_VGetArrayPointer(F1);
+  for (sunindextype i = 0; i < n; ++i) Yn[i] = std::sin(0.001 * static_cast<double>(i)), f0[i] = std::cos(0.37 * static_cast<double>(i));
+  double c[2] = {0.3, 1.0};
+  N_Vector X[2] = {F0, yn};
+  N_VLinearCombination(2, c, X, ref);  // no stage copy active: the plain sum
+  const auto v_copied = [&] {          // F_1's first half is y's second half, its second half untouched
+    long bad = 0;
+    for (sunindextype i = 0; i < half; ++i) bad += f1[i] != Y[half + i] || f1[half + i] != -1.0;
+    return bad == 0;
+  };
+  arkode_ops::StageCopy sc;
+  sc.y = Y, sc.length = n, sc.stages = 2;
+  {
+    const arkode_ops::StageCopyScope scope(sc);
+    N_VConst(-1.0, F1);
+    N_VLinearCombination(2, c, X, y);  // stage 1, F_1 not known yet
+    CHECK_FALSE(sc.take(Y, f1));
+    CHECK(sc.dst[1] == f1);
+    CHECK(f1[0] == -1.0);
+    N_VLinearCombination(2, c, X, y);  // the next step's stage 1
+    CHECK(std::memcmp(Y, N_VGetArrayPointer(ref), sizeof(double) * static_cast<size_t>(n)) == 0);
+    CHECK(v_copied());
+    CHECK(sc.take(Y, f1));
+    CHECK_FALSE(sc.take(Y, f1));  // taken once
+    N_VConst(-1.0, F1);
+    double cs[3] = {0.1, 0.2, 1.0};
+    N_Vector Xs[3] = {F0, F1, yn};
+    N_VLinearCombination(3, cs, Xs, y);  // the solution's sum (stages + 1 vectors): no copy
+    CHECK_FALSE(sc.take(Y, f1));
+    CHECK(f1[0] == -1.0);
+    N_VLinearCombination(2, c, X, y);
+    N_VScale(2.0, yn, y);  // y written after the sum: F_1's half is stale
+    CHECK_FALSE(sc.take(Y, f1));
+    N_VLinearCombination(2, c, X, y);
+    CHECK_FALSE(sc.take(Y, f0));  // another F than the one filled
+  }
+  N_VLinearCombination(2, c, X, y);  // no stage copy active any more
+  CHECK_FALSE(sc.take(Y, f1));
+  for (N_Vector v : {y, yn, F0, F1, ref}) N_VDestroy(v);
+  SUNContext_Free(&ctx);
 }

@@ -33,10 +33,13 @@
 // Vector operations (arkode_vector.hpp): the vector's operations are pdlab's, threaded over the
 // run's OpenMP threads, with the stage sums fused into one pass; each entry bit for bit the serial
 // vector's, and the error test's norm summed in one process's order. Per stage, besides the model,
-// the right-hand side copies v into f's first half; per step ERKStep adds its own copies (the
-// state into its history, f at the step's end for the next step's first stage) and, when
-// adaptive, the error weights, in one pass (ERKStepWFtolerances; the same arithmetic as
-// ERKStepSVtolerances' three passes). Dense output is Lagrange of degree 0: the state at the step's
+// f's first half is v: the stage's sum writes it there while it computes the stage
+// (arkode_ops::StageCopy, active during ERKStepEvolve), and the right-hand side copies it only
+// where the sum did not (the first stage, and the first step before the stages' vectors are
+// known). Per step ERKStep adds its own copies (the state into its history, f at the step's end
+// for the next step's first stage) and the error weights: when adaptive in one pass
+// (ERKStepWFtolerances; the same arithmetic as ERKStepSVtolerances' three passes), at a fixed
+// step the constant of ERKStep's own function there, written once (small_weights). Dense output is Lagrange of degree 0: the state at the step's
 // end, copied once per step, which is all a stop time needs (ARKODE lands a step on it).
 //
 // Bond breaking changes f. ERKStep 6.4 evaluates f(t_n, y_n) afresh after every step, once the
@@ -219,7 +222,11 @@ public:
     }
     double tret = t_;
     last_error_.clear();
-    const int flag = ERKStepEvolve(mem_, t_stop, y_, &tret, ARK_NORMAL);
+    int flag = 0;
+    {
+      const arkode_ops::StageCopyScope stage_copy(stage_copy_);
+      flag = ERKStepEvolve(mem_, t_stop, y_, &tret, ARK_NORMAL);
+    }
     if (split_ && flag >= 0 && !pending_) scatter(N_VGetArrayPointer(y_), *sys_);  // y_ is System::state where not split
     if (pending_) {
       failed_ = true;
@@ -323,6 +330,11 @@ private:
     make_vector(*sys_);
     mem_ = ERKStepCreate(&ArkodeErk::rhs, t0, y_, ctx_);
     if (!mem_) throw std::runtime_error("arkode: ERKStepCreate failed");
+    weights_set_ = nullptr;
+    stage_copy_ = {};
+    stage_copy_.y = N_VGetArrayPointer(y_);
+    stage_copy_.length = static_cast<sunindextype>(split_ ? 4 * owned_ : 4 * sys_->n());
+    stage_copy_.stages = table_.stages;
     check(ERKStepSetErrHandlerFn(mem_, &ArkodeErk::error_handler, this), "ERKStepSetErrHandlerFn");
     check(ERKStepSetUserData(mem_, this), "ERKStepSetUserData");
     check(ERKStepSetTableNum(mem_, id_), "ERKStepSetTableNum");
@@ -337,6 +349,7 @@ private:
     if (fuse_) next_a_.assign(2 * S.n(), 0.0);
     if (!adaptive_) {
       check(ERKStepSetFixedStep(mem_, dt_), "ERKStepSetFixedStep");
+      check(ERKStepWFtolerances(mem_, &ArkodeErk::small_weights), "ERKStepWFtolerances");
       return;
     }
     // The error weights 1 / (rtol |y_i| + atol_i): u's atol, v's atol / t_c, on this rank's entries.
@@ -431,6 +444,15 @@ private:
     return eta;
   }
 
+  // At a fixed step, the weights ERKStep's own function gives there (arkEwtSetSmallReal: every
+  // entry SUN_SMALL_REAL, for its check of the tolerances alone), written once per ERKStep
+  // instance instead of once per step: nothing else writes ERKStep's weight vector.
+  static int small_weights(N_Vector, N_Vector ewt, void* self_ptr) {
+    auto* self = static_cast<ArkodeErk*>(self_ptr);
+    if (self->weights_set_ != ewt) N_VConst(SUN_SMALL_REAL, ewt), self->weights_set_ = ewt;
+    return 0;
+  }
+
   // ewt_i = 1 / (rtol |y_i| + atol_i), as ERKStepSVtolerances computes it, in one pass.
   static int error_weights(N_Vector y, N_Vector ewt, void* self_ptr) {
     auto* self = static_cast<ArkodeErk*>(self_ptr);
@@ -447,17 +469,21 @@ private:
       double* F = N_VGetArrayPointer(ydot);
       // f at the accepted state, which ERKStep evaluates right after the hook
       const bool first = t == self->t_ && Y == N_VGetArrayPointer(self->y_);
+      const bool have_v = self->stage_copy_.take(Y, F);  // the stage's sum copied v into F
       if (self->split_) {
-        self->split_rhs(t, Y, F);
+        self->split_rhs(t, Y, F, have_v);
       } else {
         const size_t m = 2 * self->sys_->n();
-        arkode_ops::copy(Y + m, m, F);
         if (self->ahead_ && first) {  // the hook's pass gave it
           self->ahead_ = false;
-          arkode_ops::copy(self->next_a_.data(), m, F + m);
+          if (have_v)
+            arkode_ops::copy(self->next_a_.data(), m, F + m);
+          else
+            arkode_ops::copy2(Y + m, F, self->next_a_.data(), F + m, m);
           return 0;
         }
         self->ahead_ = false;
+        if (!have_v) arkode_ops::copy(Y + m, m, F);
         self->sys_->acceleration(t, Y, F + m);
       }
       if (self->uncount_) --self->sys_->rhs_evaluations, self->uncount_ = false;  // counted before the checkpoint
@@ -572,12 +598,15 @@ private:
   }
 
   // f = [v_owned, a_owned] for the owned [u, v] in Y; the ghosts of u come from their owners.
-  void split_rhs(double t, const double* Y, double* F) {
+  // have_v: F's first half already holds v (the stage copy).
+  void split_rhs(double t, const double* Y, double* F, bool have_v) {
     const size_t m = 2 * owned_;
     arkode_ops::copy(Y, m, work_u_.data() + 2 * begin_);
     sys_->acceleration(t, work_u_.data(), work_a_.data());
-    arkode_ops::copy(Y + m, m, F);
-    arkode_ops::copy(work_a_.data() + 2 * begin_, m, F + m);
+    if (have_v)
+      arkode_ops::copy(work_a_.data() + 2 * begin_, m, F + m);
+    else
+      arkode_ops::copy2(Y + m, F, work_a_.data() + 2 * begin_, F + m, m);
   }
 
   void release() {
@@ -602,6 +631,8 @@ private:
   size_t begin_ = 0, owned_ = 0;
   std::vector<double> own_, work_u_, work_a_;
   std::vector<double> weights_atol_;  // atol_i of the error weights, this rank's entries
+  N_Vector weights_set_ = nullptr;     // the weight vector small_weights filled (fixed step)
+  arkode_ops::StageCopy stage_copy_;   // the stages' copy of v into F (arkode_vector.hpp)
   SUNContext ctx_ = nullptr;
   N_Vector y_ = nullptr;
   void* mem_ = nullptr;
@@ -647,16 +678,34 @@ std::unique_ptr<Integrator> make_arkode(const ParamValues& p) {
 void register_arkode() {
   using K = ParamSpec::Kind;
   std::vector<ParamSpec> params = {
-      {"method", K::String, "ARKODE_BOGACKI_SHAMPINE_4_2_3", "",
-       "explicit Butcher table of SUNDIALS 6.4 by ARKODE_ERKTableID name (a wrong name lists all 15)", std::nullopt, std::nullopt,
-       table_names()},
-      {"adaptive", K::Bool, "false", "", "false: fixed step [time] dt; true: embedded error control from dt",
-       std::nullopt, std::nullopt, {}},
-      {"rtol", K::Real, "1e-6", "1", "relative tolerance (adaptive only)", 1e-15, 1.0, {}},
-      {"atol", K::Real, "1e-12", "m", "absolute tolerance on u; v gets atol / velocity_scale_time (adaptive only)",
-       1e-30, std::nullopt, {}},
-      {"velocity_scale_time", K::Real, "0", "s", "t_c weighting v in the error test; 0 = the [time] step",
-       0.0, std::nullopt, {}},
+      {.name = "method",
+       .kind = K::String,
+       .default_value = "ARKODE_BOGACKI_SHAMPINE_4_2_3",
+       .doc = "explicit Butcher table of SUNDIALS 6.4 by ARKODE_ERKTableID name (a wrong name lists all 15)",
+       .choices = table_names()},
+      {.name = "adaptive",
+       .kind = K::Bool,
+       .default_value = "false",
+       .doc = "false: fixed step [time] dt; true: embedded error control from dt"},
+      {.name = "rtol",
+       .kind = K::Real,
+       .default_value = "1e-6",
+       .unit = "1",
+       .doc = "relative tolerance (adaptive only)",
+       .min = 1e-15,
+       .max = 1.0},
+      {.name = "atol",
+       .kind = K::Real,
+       .default_value = "1e-12",
+       .unit = "m",
+       .doc = "absolute tolerance on u; v gets atol / velocity_scale_time (adaptive only)",
+       .min = 1e-30},
+      {.name = "velocity_scale_time",
+       .kind = K::Real,
+       .default_value = "0",
+       .unit = "s",
+       .doc = "t_c weighting v in the error test; 0 = the [time] step",
+       .min = 0.0},
   };
   Registry<Integrator>::instance().add({"arkode", "SUNDIALS ARKODE explicit Runge-Kutta (ERKStep), fixed or adaptive step",
                                         "Reynolds et al. 2023, ACM TOMS 49; SUNDIALS 6.4 ERK tables",

@@ -41,6 +41,15 @@ using Index = sunindextype;
 constexpr Index kThreadMin = 8192;
 constexpr Index kBlock = 512;  // entries per block of the linear combination: 4 KiB per vector
 
+// The calling thread's active stage copy (arkode_vector.hpp), or none.
+thread_local StageCopy* tl_copy = nullptr;
+
+// An operation writes z: a first half the stage copy filled no longer matches its y.
+inline void wrote(const double* z) {
+  StageCopy* c = tl_copy;
+  if (c && c->filled && (z == c->y || z == c->filled)) c->filled = nullptr;
+}
+
 struct Serial {
   static double* data(N_Vector v) { return NV_DATA_S(v); }
   static Index len(N_Vector v) { return NV_LENGTH_S(v); }
@@ -105,6 +114,7 @@ struct Ops {
     double* xd = L::data(x);
     double* yd = L::data(y);
     double* zd = L::data(z);
+    wrote(zd);
     if (b == 1.0 && z == y) return axpy_all(a, xd, yd, n);
     if (a == 1.0 && z == x) return axpy_all(b, yd, xd, n);
     if (a == 1.0 && b == 1.0) return each(n, [=](Index i) { zd[i] = xd[i] + yd[i]; });
@@ -140,22 +150,26 @@ struct Ops {
   }
   static void constant(double c, N_Vector z) {
     double* zd = L::data(z);
+    wrote(zd);
     each(L::len(z), [=](Index i) { zd[i] = c; });
   }
   static void prod(N_Vector x, N_Vector y, N_Vector z) {
     const double *xd = L::data(x), *yd = L::data(y);
     double* zd = L::data(z);
+    wrote(zd);
     each(L::len(x), [=](Index i) { zd[i] = xd[i] * yd[i]; });
   }
   static void div(N_Vector x, N_Vector y, N_Vector z) {
     const double *xd = L::data(x), *yd = L::data(y);
     double* zd = L::data(z);
+    wrote(zd);
     each(L::len(x), [=](Index i) { zd[i] = xd[i] / yd[i]; });
   }
   static void scale_vec(double c, N_Vector x, N_Vector z) {
     const Index n = L::len(x);
     const double* xd = L::data(x);
     double* zd = L::data(z);
+    wrote(zd);
 #pragma omp parallel if (n >= kThreadMin)
     {
       Index b0, e0;
@@ -166,39 +180,62 @@ struct Ops {
   static void abs(N_Vector x, N_Vector z) {
     const double* xd = L::data(x);
     double* zd = L::data(z);
+    wrote(zd);
     each(L::len(x), [=](Index i) { zd[i] = std::fabs(xd[i]); });
   }
   static void inv(N_Vector x, N_Vector z) {
     const double* xd = L::data(x);
     double* zd = L::data(z);
+    wrote(zd);
     each(L::len(x), [=](Index i) { zd[i] = 1.0 / xd[i]; });
   }
   static void add_const(N_Vector x, double b, N_Vector z) {
     const double* xd = L::data(x);
     double* zd = L::data(z);
+    wrote(zd);
     each(L::len(x), [=](Index i) { zd[i] = xd[i] + b; });
   }
-  // z = c_0 X_0 + c_1 X_1 + ...: the scale and the axpys of the generic operation, block by block.
+  // z = c_0 X_0 + c_1 X_1 + ...: the scale and the axpys of the generic operation, block by block;
+  // into the stage copy's y, also z's second half into the stage's F (arkode_vector.hpp).
   static int linear_combination(int nvec, double* c, N_Vector* X, N_Vector z) {
     if (nvec < 1) return -1;
-    constexpr int kMaxVec = 32;  // ERKStep's tables have at most 13 stages
+    constexpr int kMaxVec = StageCopy::kMaxStages;  // ERKStep's tables have at most 13 stages
+    double* zd = L::data(z);
+    wrote(zd);
     if (nvec > kMaxVec) {
       scale_vec(c[0], X[0], z);
       for (int k = 1; k < nvec; ++k) linear_sum(c[k], X[k], 1.0, z, z);
       return 0;
     }
-    const Index n = L::len(z);
-    double* zd = L::data(z);
+    const Index n = L::len(z), half = n / 2;
     const double* xd[kMaxVec];
     for (int k = 0; k < nvec; ++k) xd[k] = L::data(X[k]);
+    double* d = stage_target(nvec, xd, zd, n);
     const Index blocks = (n + kBlock - 1) / kBlock;
 #pragma omp parallel for schedule(static) if (n >= kThreadMin)
     for (Index q = 0; q < blocks; ++q) {
       const Index j = q * kBlock, m = std::min(kBlock, n - j);
       scale(c[0], xd[0] + j, zd + j, m);
       for (int k = 1; k < nvec; ++k) axpy(c[k], xd[k] + j, zd + j, m);
+      if (d && j + m > half) {
+        const Index lo = std::max(j, half);
+        std::memcpy(d + (lo - half), zd + lo, static_cast<size_t>(j + m - lo) * sizeof(double));
+      }
     }
+    if (d) tl_copy->filled = d;
     return 0;
+  }
+  // Where the combination into z also copies z's second half: stage i's F_i (i = nvec - 1) when z
+  // is the active stage copy's y, i is a stage past the first, F_i is known and none of the inputs.
+  static double* stage_target(int nvec, const double* const* xd, const double* zd, Index n) {
+    StageCopy* sc = tl_copy;
+    if (!sc || zd != sc->y || n != sc->length) return nullptr;
+    const int is = nvec - 1;
+    sc->last = is >= 1 && is < sc->stages && is < StageCopy::kMaxStages ? is : -1;
+    double* d = sc->last > 0 ? sc->dst[is] : nullptr;
+    for (int k = 0; d && k < nvec; ++k)
+      if (xd[k] == d) d = nullptr;
+    return d;
   }
   // N_VWrmsNorm_Serial: sqrt(sum_i (x_i w_i)^2 / N), the sum in entry order.
   static double wrms_norm(N_Vector x, N_Vector w) {
@@ -294,6 +331,7 @@ void install(N_Vector v, bool decomposed, bool error_test) {
 }
 
 void copy(const double* src, size_t n, double* dst) {
+  wrote(dst);
   const Index m = static_cast<Index>(n);
 #pragma omp parallel if (m >= kThreadMin)
   {
@@ -301,6 +339,37 @@ void copy(const double* src, size_t n, double* dst) {
     share(m, b, e);
     if (e > b) std::memcpy(dst + b, src + b, static_cast<size_t>(e - b) * sizeof(double));
   }
+}
+
+void copy2(const double* src1, double* dst1, const double* src2, double* dst2, size_t n) {
+  wrote(dst1), wrote(dst2);
+  const Index m = static_cast<Index>(n);
+#pragma omp parallel if (m >= kThreadMin)
+  {
+    Index b, e;
+    share(m, b, e);
+    if (e > b) {
+      std::memcpy(dst1 + b, src1 + b, static_cast<size_t>(e - b) * sizeof(double));
+      std::memcpy(dst2 + b, src2 + b, static_cast<size_t>(e - b) * sizeof(double));
+    }
+  }
+}
+
+bool StageCopy::take(const double* Y, double* F) {
+  const bool ok = filled && filled == F && Y == y;
+  if (Y == y && last > 0) dst[last] = F;  // stage `last`'s F, for the next step
+  filled = nullptr;
+  last = -1;
+  return ok;
+}
+
+StageCopyScope::StageCopyScope(StageCopy& c) : prev_(tl_copy) {
+  c.filled = nullptr, c.last = -1;
+  tl_copy = &c;
+}
+StageCopyScope::~StageCopyScope() {
+  tl_copy->filled = nullptr, tl_copy->last = -1;
+  tl_copy = prev_;
 }
 
 void error_weights(const double* y, const double* atol, double rtol, size_t n, double* w) {
