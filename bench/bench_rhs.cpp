@@ -545,8 +545,9 @@ void BM_arkode_whole_run(benchmark::State& st) {
 //   writing v into f's first half from the block in L1 (half a vector written), the solution
 //   y_n + h sum b_j F_j (5 vectors in), the dense output's copy of y, f(t_n+1) into ARKODE's own
 //   f, y into y_n, and f(t_n+1) itself: v and the acceleration the hook's fused pass kept
-//   (arkode.cpp), half a vector each, in one region. Parallel regions per step: 9 (the model's
-//   passes and the fault check add theirs in a run).
+//   (arkode.cpp), half a vector each, in one region. The solution's sum checks y for NaN and Inf
+//   on the way (the run's fault check then scans nothing). Parallel regions per step: 9 (the
+//   model's passes add theirs in a run).
 struct VectorStep {
   SUNContext ctx = nullptr;
   N_Vector y = nullptr, yn = nullptr, ewt = nullptr, hist = nullptr, fn = nullptr, kept = nullptr;

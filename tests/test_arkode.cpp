@@ -9,6 +9,7 @@
 #include <cstring>
 #include <filesystem>
 #include <iterator>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -557,8 +558,10 @@ TEST_CASE("arkode: an adaptive run resumed from a checkpoint at any kind of step
 // The stage copy (arkode_vector.hpp): a stage's sum into ERKStep's output vector y also writes y's
 // second half (v) into the first half of the F the right-hand side got after the same stage
 // before, with the same values the right-hand side's own copy would give; never where F is not
-// known yet, after the solution's sum, or once y was written again.
-TEST_CASE("arkode: a stage's sum copies v into the stage's F, exactly and only where F is known and current") {
+// known yet, after the solution's sum, or once y was written again; the solution's sum reports
+// whether y holds a NaN or Inf.
+TEST_CASE("arkode: a stage's sum copies v into the stage's F, exactly and only where F is known and current; "
+          "the solution's sum checks y for NaN and Inf") {
   SUNContext ctx = nullptr;
   REQUIRE(SUNContext_Create(nullptr, &ctx) == 0);
   const sunindextype n = 40002, half = n / 2;  // above the threads' minimum; half not a block multiple
@@ -596,6 +599,15 @@ TEST_CASE("arkode: a stage's sum copies v into the stage's F, exactly and only w
     N_VLinearCombination(3, cs, Xs, y);  // the solution's sum (stages + 1 vectors): no copy
     CHECK_FALSE(sc.take(Y, f1));
     CHECK(f1[0] == -1.0);
+    CHECK(sc.take_check() == 0);  // ... but its check of y: finite
+    CHECK(sc.take_check() == -1);  // given once
+    f1[n - 7] = std::numeric_limits<double>::quiet_NaN();
+    N_VLinearCombination(3, cs, Xs, y);
+    CHECK(sc.take_check() == 1);
+    f1[n - 7] = -1.0;
+    N_VLinearCombination(3, cs, Xs, y);
+    N_VScale(1.0, yn, y);  // y written after the check: nothing to give
+    CHECK(sc.take_check() == -1);
     N_VLinearCombination(2, c, X, y);
     N_VScale(2.0, yn, y);  // y written after the sum: F_1's half is stale
     CHECK_FALSE(sc.take(Y, f1));

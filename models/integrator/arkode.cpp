@@ -36,7 +36,8 @@
 // f's first half is v: the stage's sum writes it there while it computes the stage
 // (arkode_ops::StageCopy, active during ERKStepEvolve), and the right-hand side copies it only
 // where the sum did not (the first stage, and the first step before the stages' vectors are
-// known). Per step ERKStep adds its own copies (the state into its history, f at the step's end
+// known); the solution's sum checks the new state for NaN and Inf on the way, for the step's
+// fault check (System::set_state_check). Per step ERKStep adds its own copies (the state into its history, f at the step's end
 // for the next step's first stage) and the error weights: when adaptive in one pass
 // (ERKStepWFtolerances; the same arithmetic as ERKStepSVtolerances' three passes), at a fixed
 // step the constant of ERKStep's own function there, written once (small_weights). Dense output is Lagrange of degree 0: the state at the step's
@@ -515,6 +516,7 @@ private:
       } else {
         S.break_bonds(t, S.u());
       }
+      if (const int found = self->stage_copy_.take_check(); found >= 0) S.set_state_check(found == 1);
       S.step_accepted(self->steps_, t);
       if (self->split_) self->gather(S, Y);  // the prescribed motions step_accepted set
       return 0;

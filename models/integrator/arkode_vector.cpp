@@ -32,6 +32,7 @@
 #include <omp.h>
 
 #include "pdlab/comm.hpp"
+#include "pdlab/finite.hpp"
 
 namespace pdlab::arkode_ops {
 namespace {
@@ -44,10 +45,13 @@ constexpr Index kBlock = 512;  // entries per block of the linear combination: 4
 // The calling thread's active stage copy (arkode_vector.hpp), or none.
 thread_local StageCopy* tl_copy = nullptr;
 
-// An operation writes z: a first half the stage copy filled no longer matches its y.
+// An operation writes z: a first half the stage copy filled no longer matches its y, nor the
+// solution's check y.
 inline void wrote(const double* z) {
   StageCopy* c = tl_copy;
-  if (c && c->filled && (z == c->y || z == c->filled)) c->filled = nullptr;
+  if (!c) return;
+  if (z == c->y) c->filled = nullptr, c->checked = -1;
+  if (z == c->filled) c->filled = nullptr;
 }
 
 struct Serial {
@@ -211,8 +215,10 @@ struct Ops {
     const double* xd[kMaxVec];
     for (int k = 0; k < nvec; ++k) xd[k] = L::data(X[k]);
     double* d = stage_target(nvec, xd, zd, n);
+    const bool check = tl_copy && zd == tl_copy->y && n == tl_copy->length && nvec == tl_copy->stages + 1;
     const Index blocks = (n + kBlock - 1) / kBlock;
-#pragma omp parallel for schedule(static) if (n >= kThreadMin)
+    uint32_t bad = 0;
+#pragma omp parallel for schedule(static) reduction(| : bad) if (n >= kThreadMin)
     for (Index q = 0; q < blocks; ++q) {
       const Index j = q * kBlock, m = std::min(kBlock, n - j);
       scale(c[0], xd[0] + j, zd + j, m);
@@ -221,8 +227,15 @@ struct Ops {
         const Index lo = std::max(j, half);
         std::memcpy(d + (lo - half), zd + lo, static_cast<size_t>(j + m - lo) * sizeof(double));
       }
+      if (check) {
+        uint32_t b = 0;
+#pragma omp simd reduction(| : b)
+        for (Index i = j; i < j + m; ++i) b |= nonfinite_bit(zd[i]);
+        bad |= b;
+      }
     }
     if (d) tl_copy->filled = d;
+    if (check) tl_copy->checked = bad != 0 ? 1 : 0;
     return 0;
   }
   // Where the combination into z also copies z's second half: stage i's F_i (i = nvec - 1) when z
@@ -364,11 +377,11 @@ bool StageCopy::take(const double* Y, double* F) {
 }
 
 StageCopyScope::StageCopyScope(StageCopy& c) : prev_(tl_copy) {
-  c.filled = nullptr, c.last = -1;
+  c.filled = nullptr, c.last = -1, c.checked = -1;
   tl_copy = &c;
 }
 StageCopyScope::~StageCopyScope() {
-  tl_copy->filled = nullptr, tl_copy->last = -1;
+  tl_copy->filled = nullptr, tl_copy->last = -1, tl_copy->checked = -1;
   tl_copy = prev_;
 }
 

@@ -40,6 +40,10 @@ void copy2(const double* src1, double* dst1, const double* src2, double* dst2, s
 // address is learned from the right-hand side's calls (ERKStep keeps its stage vectors for the
 // life of the instance); until it is known, and whenever another operation has written y or F_i
 // since, `take` answers false and the right-hand side copies as before.
+//
+// The same pass checks the solution: the combination into y of all the stages (stages + 1 vectors
+// in) also tests each entry for NaN and Inf, and `take_check` gives what it found -- unless an
+// operation wrote y since -- so that the step's fault check need not scan the state again.
 struct StageCopy {
   static constexpr int kMaxStages = 32;
   const double* y = nullptr;  // ERKStep's output vector (the stages and the solution go there)
@@ -48,8 +52,11 @@ struct StageCopy {
   double* dst[kMaxStages] = {};  // F_i's data, learned from the right-hand sides
   int last = -1;                 // the stage of the last combination into y, -1: not a stage's
   double* filled = nullptr;      // the F whose first half that combination filled
+  int checked = -1;              // the solution's scan of y: -1 none since, 0 finite, 1 NaN or Inf
   // From the right-hand side f(t, Y, F): true if F's first half already holds Y's second half.
   bool take(const double* Y, double* F);
+  // After an accepted step: what the last solution's combination found in y (as `checked`), once.
+  int take_check() { const int c = checked; checked = -1; return c; }
 };
 
 // Makes `c` the calling thread's active stage copy for the scope's life (ERKStepEvolve).
