@@ -57,6 +57,20 @@ std::optional<DamageFront> damage_front(const Points& P, const std::vector<doubl
 std::optional<Point2> branch_point(const Points& P, const std::vector<uint8_t>& region, const Point2& end,
                                    const Point2& dir, const std::optional<Point2>& other, double horizon);
 
+// What the crack observer tells the observers that run after it (a J-integral probe that follows
+// a tip): the tips of pre-crack `crack` (on_body_edge ends excluded) as measured at the last
+// history sample: their pre-crack end, growth direction, damage front and growth. Measured on
+// the writer rank (Ranks::writer); the other ranks hold the tips as they stood at t = 0.
+struct TipState {
+  Point2 end{}, dir{}, position{};
+  double growth = 0;
+};
+class CrackTips {
+public:
+  virtual ~CrackTips() = default;
+  virtual std::vector<TipState> tips(size_t crack) const = 0;
+};
+
 // The least-squares slope of (t, value) samples; 0 with fewer than two distinct times.
 double least_squares_slope(const std::deque<std::pair<double, double>>& samples);
 

@@ -79,6 +79,21 @@ public:
       return acc;
     });
   }
+  // sum over `points` (local indices of owned points, ascending) of term(i), added in that order
+  // from rank to rank: bit for bit the sum one process adds over the same points of the plate.
+  // What a measure over a part of the plate (a probe's domain) sums at the cost of its points.
+  template <class F>
+  double sum_listed(const std::vector<size_t>& points, F&& term) const {
+    return comm::ordered_sum([&](double acc) {
+      for (size_t i : points) acc += term(i);
+      return acc;
+    });
+  }
+  // A per-point array of the held points (`comps` values each, as sys.v()) whose ghosts hold
+  // their owners' values: `field` itself on one process; over MPI ranks a copy of it in `buf`
+  // with the ghosts' values filled from their owners (what a gradient of the velocity at an owned
+  // point next to a strip boundary reads).
+  const double* with_ghosts(const double* field, size_t comps, std::vector<double>& buf) const;
   // Per-point values of the owned points (owned_end - owned_begin of them, `comps` each) -> the
   // whole plate's, in grid order, on the writer (empty elsewhere).
   std::vector<double> gather_owned(const std::vector<double>& owned) const { return comm::gather_to_root(owned); }

@@ -140,8 +140,14 @@ std::optional<double> tip_angle(const Tip& t) {
   return std::atan2(t.dir[0] * by - t.dir[1] * bx, t.dir[0] * bx + t.dir[1] * by) * 180.0 / std::numbers::pi;
 }
 
-class CrackObserver final : public Observer {
+class CrackObserver final : public Observer, public CrackTips {
 public:
+  std::vector<TipState> tips(size_t crack) const override {
+    std::vector<TipState> out;
+    if (crack < tracks_.size())
+      for (const Tip& t : tracks_[crack].tips) out.push_back({t.end, t.dir, t.position, t.growth});
+    return out;
+  }
   std::string name() const override { return "cracks"; }
   // Its summary reads the energy the energy observer's summary wrote (energy.dissipated).
   std::vector<std::string> after() const override { return {"energy"}; }

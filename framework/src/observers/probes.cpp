@@ -12,6 +12,8 @@ namespace {
 class ProbeObserver final : public Observer {
 public:
   std::string name() const override { return "probes"; }
+  // A probe may follow a crack tip the crack observer measured at the same sample.
+  std::vector<std::string> after() const override { return {"cracks"}; }
 
   void start(RunContext& c) override {
     probes_.clear();

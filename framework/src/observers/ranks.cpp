@@ -44,6 +44,17 @@ std::optional<size_t> Ranks::owned_index(size_t grid_index) const {
   return local;
 }
 
+const double* Ranks::with_ghosts(const double* field, size_t comps, std::vector<double>& buf) const {
+  if (!sys_.decomp) return field;
+  const Decomposition& d = *sys_.decomp;
+  buf.assign(field, field + comps * sys_.n());
+  std::vector<comm::Transfer> sends, receives;
+  for (const auto& s : d.sends) sends.push_back({s.peer, buf.data() + comps * s.begin, comps * s.count});
+  for (const auto& r : d.receives) receives.push_back({r.peer, buf.data() + comps * r.begin, comps * r.count});
+  comm::exchange(sends, receives);
+  return buf.data();
+}
+
 std::optional<double> Ranks::from_owner(std::optional<double> mine) const {
   if (!sys_.decomp) return mine;
   const double none = -std::numeric_limits<double>::infinity();
