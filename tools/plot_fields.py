@@ -1,12 +1,17 @@
 #!/usr/bin/python3
 """Draw the pictures of a pdlab run: every scalar field at every snapshot (damage, strain energy
 density, ...; axes in mm, colour bar with the unit stored in fields.h5, like the paper's figs.
-14-17; material fields once), and the crack length and speed against time from history.csv. Reads OUT/fields.h5 and OUT/history.csv, writes OUT/*.png.
+14-17; material fields once), the crack length and speed against time from history.csv, and for
+every J-integral probe its J(t) and K(t) (history.csv's probe_<name>_J and _K) beside the G0 at
+the probe's centre and the crack's initiation time (summary.json). Reads OUT/fields.h5,
+OUT/history.csv and OUT/summary.json, writes OUT/*.png.
 
 Usage: /usr/bin/python3 tools/plot_fields.py OUT [--quiet]
 Runs under Debian's interpreter (python3-matplotlib, python3-h5py, python3-numpy).
 """
 import csv
+import json
+import math
 import os
 import sys
 
@@ -110,13 +115,59 @@ def crack_history(out):
     return [png]
 
 
+def j_history(out):
+    """J(t) and K(t) of every j_integral probe (history.csv's probe_<name>_J and probe_<name>_K;
+    empty cells, where the probe was invalid, are gaps), with G0 at the probe's centre at the end
+    of the run and the crack's initiation time from summary.json. OUT/j_integral_<name>.png."""
+    path = os.path.join(out, "history.csv")
+    if not os.path.exists(path):
+        return []
+    rows = list(pdlab_io.history_rows(path))
+    if not rows:
+        return []
+    probes = [n[len("probe_"):-len("_J")] for n in rows[0] if n.startswith("probe_") and n.endswith("_J")
+              and f"{n[:-2]}_K" in rows[0]]
+    summary = {}
+    if os.path.exists(os.path.join(out, "summary.json")):
+        with open(os.path.join(out, "summary.json")) as fh:
+            summary = json.load(fh)
+    t = np.array([float(r["time"]) * 1e6 for r in rows])
+    value = lambda s: float(s) if s not in ("", None) else math.nan  # noqa: E731
+    written = []
+    for name in probes:
+        J = np.array([value(r[f"probe_{name}_J"]) for r in rows])
+        K = np.array([value(r[f"probe_{name}_K"]) for r in rows]) / 1e6
+        mine = summary.get("probes", {}).get(name, {})
+        init = (summary.get("crack") or {}).get("initiation_time")
+        fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+        a1.plot(t, J, label="J (domain integral)")
+        if mine.get("G0_at_centre") is not None:
+            a1.axhline(mine["G0_at_centre"], color="k", ls="--", lw=0.8, label="G0 at the probe's centre (end of run)")
+        a2.plot(t, K, label="K = sqrt(J E') (energy-equivalent once the crack runs)")
+        for a in (a1, a2):
+            if init is not None:
+                a.axvline(init * 1e6, color="r", ls=":", lw=0.8, label="crack initiation")
+            a.grid(alpha=0.3)
+            a.legend(fontsize=8)
+        a1.set_ylabel("J [J/m$^2$]")
+        a2.set_ylabel("K [MPa$\\sqrt{m}$]")
+        a2.set_xlabel("t [$\\mu$s]")
+        fig.suptitle(f"J-integral probe '{name}' (radius {mine.get('radius', math.nan) * 1e3:.1f} mm)", fontsize=10)
+        fig.tight_layout()
+        png = os.path.join(out, f"j_integral_{name}.png")
+        fig.savefig(png, dpi=110)
+        plt.close(fig)
+        written.append(png)
+    return written
+
+
 def main(argv):
     if len(argv) < 2:
         print(__doc__, file=sys.stderr)
         return 2
     out = argv[1]
     quiet = "--quiet" in argv
-    written = field_maps(out, quiet) + crack_history(out)
+    written = field_maps(out, quiet) + crack_history(out) + j_history(out)
     if not quiet:
         print(f"pdlab: wrote {len(written)} pictures in {out}")
     return 0

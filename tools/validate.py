@@ -289,6 +289,7 @@ def row(check, reference, ours, error, tolerance, passed, note="", **values):
     return {"id": check["id"], "quantity": check["quantity"], "kind": check["kind"], "source": check["source"],
             "reference": reference, "ours": ours, "error": error, "tolerance": tolerance, "verdict": verdict,
             "known_miss": bool(check.get("known_miss", False)) and verdict != "PASS",
+            "informative": bool(check.get("informative", False)),
             "explanation": check.get("explanation", ""), "reason": check.get("reason", ""), "note": note,
             "values": dict(values, ours=ours, reference=reference, error=error, tolerance=tolerance)}
 
@@ -618,7 +619,8 @@ def short_source(s):
 
 def print_table(rows):
     cells = [[r[c] if c != "source" else short_source(r[c]) for c in COLS[:-1]]
-             + [r["verdict"] + (" (known miss)" if r["known_miss"] else "")] for r in rows]
+             + [r["verdict"] + (" (known miss)" if r["known_miss"] else "") + (" (informative)" if r["informative"] else "")]
+             for r in rows]
     widths = [min(60, max(len(h), *(len(x[i]) for x in cells))) for i, h in enumerate(COLS)]
     line = " | ".join(h.ljust(w) for h, w in zip(COLS, widths))
     print(line)
@@ -829,7 +831,7 @@ def write_report(args, data, rows, ref, report, wall, fig_paths):
            "(explained below).**", "", "| quantity | reference | source | ours | error | tolerance | verdict |",
            "|---|---|---|---|---|---|---|"]
     for r in rows:
-        v = r["verdict"] + (" (known miss)" if r["known_miss"] else "")
+        v = r["verdict"] + (" (known miss)" if r["known_miss"] else "") + (" (informative)" if r["informative"] else "")
         md.append("| " + " | ".join(md_cell(r[c]) for c in COLS[:-1]) + f" | **{v}** |")
     md += ["", "## Where the model stands", ""]
     for kind, what in (("verification", "the code solves the PD equations right"),
@@ -919,7 +921,7 @@ def main():
     print()
     print_table(rows)
     failed = [r for r in rows if r["verdict"] != "PASS"]
-    blocking = [r for r in failed if not (args.allow_known_misses and r["known_miss"])]
+    blocking = [r for r in failed if not (args.allow_known_misses and r["known_miss"]) and not r["informative"]]
     print(f"\npdlab validate: {len(rows) - len(failed)} of {len(rows)} checks pass, {len(failed)} fail "
           f"({sum(r['known_miss'] for r in failed)} known misses); report {report}")
     if any(r["rc"] not in (0, 3) for r in results.values()) and not any(r["variants"] for r in results.values()):

@@ -215,6 +215,12 @@ public:
   void sample(RunContext& c, const Stop& s) override {
     if (s.history) measure(c);
   }
+  // What a resumed run needs to report J at initiation as the uninterrupted run does.
+  nlohmann::json save() const override { return {json_or_null(J_init_), json_or_null(t_prev_), json_or_null(J_prev_)}; }
+  void restore(const nlohmann::json& j) override {
+    if (!j.is_array() || j.size() != 3) return;
+    J_init_ = opt_of(j[0]), t_prev_ = opt_of(j[1]), J_prev_ = opt_of(j[2]);
+  }
   void columns(std::vector<HistoryColumn>& cols) override {
     cols.push_back({"J", "J/m^2", [this] { return valid() ? std::optional<double>(J_) : std::nullopt; }, 6});
     cols.push_back({"K", "Pa*sqrt(m)", [this] { return valid() ? std::optional<double>(K_) : std::nullopt; }, 6});
@@ -230,7 +236,9 @@ public:
             {"radius", weight_.R},
             {"E_prime", Eprime_},
             {"area_term", num(area_)},
-            {"kinetic_terms", num(kinetic_)}};
+            {"kinetic_terms", num(kinetic_)},
+            {"G0_at_centre", G0_},
+            {"J_at_initiation", json_or_null(J_init_)}};
     if (crack_ >= 0) mine["crack"] = crack_;
   }
 
@@ -256,7 +264,11 @@ private:
   ModelTerms model_;
   Frame frame_;
   int crack_own_ = -1;  // the crack whose tip the disk holds (-1: none)
-  double J_ = 0, K_ = 0, area_ = 0, kinetic_ = 0, Eprime_ = 0;
+  double J_ = 0, K_ = 0, area_ = 0, kinetic_ = 0, Eprime_ = 0, G0_ = 0;
+  // J at the crack's initiation (System::global_initiation_time), linear between the valid samples
+  // around it; the last valid sample (time, J).
+  std::optional<double> J_init_, t_prev_, J_prev_;
+  void note_initiation(const RunContext& c);
   std::vector<size_t> domain_;  // local indices of the owned points of the disk
   std::vector<double> vbuf_;
 };
@@ -343,8 +355,12 @@ int JIntegral::check_disk(const RunContext& c, const Frame& f, int own) const {
 void JIntegral::measure(RunContext& c) {
   frame_ = locate(c);
   const System& S = c.sys;
-  Eprime_ = model_.e_prime(S.material->at(frame_.centre[0], frame_.centre[1]).E);
-  if (!valid()) return;
+  const MaterialProps at_centre = S.material->at(frame_.centre[0], frame_.centre[1]);
+  Eprime_ = model_.e_prime(at_centre.E), G0_ = at_centre.G0;
+  if (!valid()) {
+    (void)S.global_initiation_time();  // collective: every rank calls it at every sample
+    return;
+  }
   const Points& G = S.grid();
   const double R = weight_.R, dx = G.dx;
   domain_.clear();
@@ -389,6 +405,19 @@ void JIntegral::measure(RunContext& c) {
   }
   J_ = sums[0], area_ = sums[1], kinetic_ = sums[2];
   K_ = std::copysign(std::sqrt(std::abs(J_) * Eprime_), J_);
+  note_initiation(c);
+}
+
+void JIntegral::note_initiation(const RunContext& c) {
+  const double t = c.integ.time();
+  const std::optional<double> init = c.sys.global_initiation_time();
+  if (init && !J_init_) {
+    if (t_prev_ && J_prev_ && *t_prev_ <= *init && t > *t_prev_)
+      J_init_ = *J_prev_ + (J_ - *J_prev_) * (*init - *t_prev_) / (t - *t_prev_);
+    else
+      J_init_ = J_;
+  }
+  t_prev_ = t, J_prev_ = J_;
 }
 
 // Exactly one of point and crack; the crack must exist and have a tip; on the plain plate the disk
