@@ -81,8 +81,7 @@ public:
       const ParamValues& p = S.config().model.rhs_params;
       nu_ = p.real("nu"), strain_ = p.string("plane") == "strain";
       if (!om_ || !kd_ || !mu_) throw std::runtime_error("j_integral: the state-based model lacks its bond arrays");
-      cache_.assign(S.n(), {});
-      stamp_.assign(S.n(), 0);
+      dil_.assign(4 * S.n(), 0.0);
     } else {
       cv_ = S.rhs_model->bond_array("micromodulus_volume");
       nu_ = kPoisson2D;
@@ -91,14 +90,18 @@ public:
   }
   // E' from E: plane stress E, plane strain E / (1 - nu^2).
   double e_prime(double E) const { return strain_ ? E / (1 - nu_ * nu_) : E; }
-  void new_sample() { ++now_; }
+  // State-based: the dilatation terms of the owned points `ring` (those within a horizon of the
+  // disk), then their ghosts' from their owners (Ranks::with_ghosts): what at() reads of a point
+  // and of its family. Nothing for the bond-based model.
+  void prepare(const Ranks& ranks, const std::vector<size_t>& ring, const double* u);
   PointTerms at(size_t i, const double* u, const double* v) const;
 
 private:
   struct Dil {
     double theta = 0, X = 0, inv_m = 0, kp = 0;
   };
-  const Dil& dilatation(size_t i, const double* u) const;
+  Dil dilatation(size_t i, const double* u) const;
+  Dil dil_at(size_t i) const { return {dv_[4 * i], dv_[4 * i + 1], dv_[4 * i + 2], dv_[4 * i + 3]}; }
   double bulk2d(double E) const { return strain_ ? E / (2 * (1 + nu_) * (1 - 2 * nu_)) : E / (2 * (1 - nu_)); }
   double extension(size_t i, uint32_t k, const double* u, V2* M = nullptr) const {
     const Points& P = S_->points;
@@ -112,15 +115,22 @@ private:
   bool state_ = false, strain_ = false;
   double nu_ = kPoisson2D;
   const std::vector<double>*cv_ = nullptr, *om_ = nullptr, *kd_ = nullptr, *mu_ = nullptr;
-  mutable std::vector<Dil> cache_;  // state-based: each point's dilatation terms at this sample
-  mutable std::vector<unsigned> stamp_;
-  unsigned now_ = 1;
+  std::vector<double> dil_, dil_buf_;  // state-based: theta, X, 1/m, k' per held point
+  const double* dv_ = nullptr;         // dil_ with the ghosts' values
 };
 
+void ModelTerms::prepare(const Ranks& ranks, const std::vector<size_t>& ring, const double* u) {
+  if (!state_) return;
+  for (size_t i : ring) {
+    const Dil d = dilatation(i, u);
+    dil_[4 * i] = d.theta, dil_[4 * i + 1] = d.X, dil_[4 * i + 2] = d.inv_m, dil_[4 * i + 3] = d.kp;
+  }
+  dv_ = ranks.with_ghosts(dil_.data(), 4, dil_buf_);
+}
+
 // The state-based point quantities (state_based.cpp's header): m, theta, X = (2/m)(k' theta - (4/m) D).
-const ModelTerms::Dil& ModelTerms::dilatation(size_t i, const double* u) const {
-  Dil& d = cache_[i];
-  if (stamp_[i] == now_) return d;
+ModelTerms::Dil ModelTerms::dilatation(size_t i, const double* u) const {
+  Dil d;
   const BondFamily& B = S_->bonds;
   double m = 0, s = 0;
   for (uint32_t k = B.offset[i]; k < B.offset[i + 1]; ++k) {
@@ -134,7 +144,6 @@ const ModelTerms::Dil& ModelTerms::dilatation(size_t i, const double* u) const {
     if (!B.broken[k]) D += (*mu_)[k] * (*kd_)[k] * (extension(i, k, u) - 0.5 * d.theta * B.len[k]);
   d.kp = bulk2d(S_->points.E[i]);
   d.X = 2 * d.inv_m * (d.kp * d.theta - 4 * d.inv_m * D);
-  stamp_[i] = now_;
   return d;
 }
 
@@ -153,7 +162,7 @@ PointTerms ModelTerms::at(size_t i, const double* u, const double* v) const {
   PointTerms o;
   M2 K{}, A{}, Bv{};
   V2 dE{}, dR{};
-  const Dil* di = state_ ? &dilatation(i, u) : nullptr;
+  const Dil di = state_ ? dil_at(i) : Dil{};
   double wdev = 0;
   for (uint32_t k = B.offset[i]; k < B.offset[i + 1]; ++k) {
     if (B.broken[k]) continue;
@@ -170,17 +179,13 @@ PointTerms ModelTerms::at(size_t i, const double* u, const double* v) const {
     double t = 0, pair = 0;  // the force state's magnitude on i (times beta V_j), the pair force
     if (state_) {
       const double mu = (*mu_)[k], om = (*om_)[k], kd = (*kd_)[k];
-      t = kd * di->X + 8 * mu * om * e * di->inv_m - 4 * mu * kd * di->theta * di->inv_m;
-      const double ed = e - 0.5 * di->theta * len;
+      t = kd * di.X + 8 * mu * om * e * di.inv_m - 4 * mu * kd * di.theta * di.inv_m;
+      const double ed = e - 0.5 * di.theta * len;
       wdev += mu * om * ed * ed;
-      const uint32_t kt = B.twin[k];
-      double tj = 0;
-      if (kt != BondFamily::kNoTwin) {
-        const Dil& dj = dilatation(j, u);
-        const double muj = (*mu_)[kt], omj = (*om_)[kt], kdj = (*kd_)[kt];
-        tj = (kdj * dj.X + 8 * muj * omj * e * dj.inv_m - 4 * muj * kdj * dj.theta * dj.inv_m) * P.vol[j] / P.vol[i];
-      }
-      pair = t + tj;
+      // j's force state on the bond, T_ji beta V_j, with this bond's w beta V_j (w, beta and mu
+      // are the pair's) and j's dilatation terms.
+      const Dil dj = dil_at(j);
+      pair = t + kd * dj.X + 8 * mu * om * e * dj.inv_m - 4 * mu * kd * dj.theta * dj.inv_m;
     } else {
       const double s = e / len;
       pair = (*cv_)[k] * s, t = 0.5 * pair;
@@ -191,7 +196,7 @@ PointTerms ModelTerms::at(size_t i, const double* u, const double* v) const {
       for (int b = 0; b < 2; ++b) o.P[a][b] += t * M[a] * xi[b];
     }
   }
-  if (state_) o.W = 0.5 * di->kp * di->theta * di->theta + 4 * di->inv_m * wdev;
+  if (state_) o.W = 0.5 * di.kp * di.theta * di.theta + 4 * di.inv_m * wdev;
   M2 Ki;
   if (!invert(K, Ki)) return o;
   for (int a = 0; a < 2; ++a)
@@ -270,6 +275,7 @@ private:
   std::optional<double> J_init_, t_prev_, J_prev_;
   void note_initiation(const RunContext& c);
   std::vector<size_t> domain_;  // local indices of the owned points of the disk
+  std::vector<size_t> ring_;    // and of those within a horizon of it
   std::vector<double> vbuf_;
 };
 
@@ -363,18 +369,23 @@ void JIntegral::measure(RunContext& c) {
   }
   const Points& G = S.grid();
   const double R = weight_.R, dx = G.dx;
-  domain_.clear();
-  const int i0 = static_cast<int>(std::floor((frame_.centre[0] - R - G.x0) / dx)), i1 = static_cast<int>(std::ceil((frame_.centre[0] + R - G.x0) / dx));
-  const int j0 = static_cast<int>(std::floor((frame_.centre[1] - R - G.y0) / dx)), j1 = static_cast<int>(std::ceil((frame_.centre[1] + R - G.y0) / dx));
+  domain_.clear(), ring_.clear();
+  const double reach = R + S.horizon + dx;  // every bond of a disk point (partial volumes reach past the horizon)
+  const int i0 = static_cast<int>(std::floor((frame_.centre[0] - reach - G.x0) / dx)), i1 = static_cast<int>(std::ceil((frame_.centre[0] + reach - G.x0) / dx));
+  const int j0 = static_cast<int>(std::floor((frame_.centre[1] - reach - G.y0) / dx)), j1 = static_cast<int>(std::ceil((frame_.centre[1] + reach - G.y0) / dx));
   for (int j = j0; j <= j1; ++j)
     for (int i = i0; i <= i1; ++i) {
       const long g = G.at(i, j);
-      if (g < 0 || std::hypot(G.x[g] - frame_.centre[0], G.y[g] - frame_.centre[1]) >= R) continue;
-      if (const auto l = c.ranks.owned_index(static_cast<size_t>(g))) domain_.push_back(*l);
+      if (g < 0) continue;
+      const double r = std::hypot(G.x[g] - frame_.centre[0], G.y[g] - frame_.centre[1]);
+      const auto l = r < reach ? c.ranks.owned_index(static_cast<size_t>(g)) : std::nullopt;
+      if (!l) continue;
+      ring_.push_back(*l);
+      if (r < R) domain_.push_back(*l);
     }
   std::sort(domain_.begin(), domain_.end());
-  model_.new_sample();
   const double* u = S.u();
+  model_.prepare(c.ranks, ring_, u);
   const double* v = c.ranks.with_ghosts(S.v(), 2, vbuf_);
   const Points& P = S.points;
   const V2 e = frame_.dir;
