@@ -189,6 +189,9 @@ TEST_CASE("j_integral: bad input is refused with the key, and a disk meeting ano
   CHECK(refused("crack = -2\nradius = 0.005", "crack"));
   CHECK(refused("point = [0.035, 0.02]\nradius = 0.01", "radius"));            // leaves the plate
   CHECK(refused("point = [0.02]\nradius = 0.005", "point"));
+  CHECK(refused("point = [nan, 0.02]\nradius = 0.005", "point"));
+  CHECK(refused("point = [0.02, 0.02]\nradius = nan", "radius"));
+  CHECK(refused("point = [0.02, 0.02]\nradius = inf", "radius"));
 
   // A second crack 3 mm above the tip: the 8 mm disk meets it, so the probe is invalid (J null).
   const ExperimentConfig cfg = load_experiment_text(

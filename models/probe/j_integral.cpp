@@ -39,6 +39,13 @@ double dist_to_segment(const V2& p, const V2& a, const V2& b) {
   return std::hypot(a[0] + t * vx - p[0], a[1] + t * vy - p[1]);
 }
 
+// The lattice columns (or rows) [first, last] whose cells may hold points within [lo, hi] of
+// the lattice's axis (corner x0, spacing dx, n cells), clamped to the lattice.
+std::array<int, 2> cells(double lo, double hi, double x0, double dx, int n) {
+  const auto clamp = [&](double c) { return std::isnan(c) ? -1 : static_cast<int>(std::clamp(c, -1.0, static_cast<double>(n))); };
+  return {clamp(std::floor((lo - x0) / dx)), clamp(std::ceil((hi - x0) / dx))};
+}
+
 // The domain weight: q = 1 within half the radius, a half cosine down to 0 at the radius.
 struct Weight {
   double R = 0;
@@ -336,8 +343,11 @@ Frame JIntegral::locate(const RunContext& c) {
 int JIntegral::check_disk(const RunContext& c, const Frame& f, int own) const {
   const Points& G = c.sys.grid();
   const double R = weight_.R, dx = G.dx;
-  const int i0 = static_cast<int>(std::floor((f.centre[0] - R - G.x0) / dx)), i1 = static_cast<int>(std::ceil((f.centre[0] + R - G.x0) / dx));
-  const int j0 = static_cast<int>(std::floor((f.centre[1] - R - G.y0) / dx)), j1 = static_cast<int>(std::ceil((f.centre[1] + R - G.y0) / dx));
+  if (!std::isfinite(f.centre[0]) || !std::isfinite(f.centre[1])) return 1;
+  const auto [i0, i1] = cells(f.centre[0] - R, f.centre[0] + R, G.x0, dx, G.nx);
+  const auto [j0, j1] = cells(f.centre[1] - R, f.centre[1] + R, G.y0, dx, G.ny);
+  if (f.centre[0] - R < G.x0 || f.centre[1] - R < G.y0 || f.centre[0] + R > G.x0 + G.nx * dx || f.centre[1] + R > G.y0 + G.ny * dx)
+    return 1;  // off the lattice
   for (int j = j0; j <= j1; ++j)
     for (int i = i0; i <= i1; ++i) {
       const double x = G.x0 + (i + 0.5) * dx, y = G.y0 + (j + 0.5) * dx;
@@ -371,8 +381,8 @@ void JIntegral::measure(RunContext& c) {
   const double R = weight_.R, dx = G.dx;
   domain_.clear(), ring_.clear();
   const double reach = R + S.horizon + dx;  // every bond of a disk point (partial volumes reach past the horizon)
-  const int i0 = static_cast<int>(std::floor((frame_.centre[0] - reach - G.x0) / dx)), i1 = static_cast<int>(std::ceil((frame_.centre[0] + reach - G.x0) / dx));
-  const int j0 = static_cast<int>(std::floor((frame_.centre[1] - reach - G.y0) / dx)), j1 = static_cast<int>(std::ceil((frame_.centre[1] + reach - G.y0) / dx));
+  const auto [i0, i1] = cells(frame_.centre[0] - reach, frame_.centre[0] + reach, G.x0, dx, G.nx);
+  const auto [j0, j1] = cells(frame_.centre[1] - reach, frame_.centre[1] + reach, G.y0, dx, G.ny);
   for (int j = j0; j <= j1; ++j)
     for (int i = i0; i <= i1; ++i) {
       const long g = G.at(i, j);
@@ -438,6 +448,7 @@ void check_probe(const ParamValues& p, const ExperimentConfig& c, Section& s) {
   if (has_point == has_crack)
     s.fail(has_point ? "crack" : "point", "expected exactly one of point = [x, y] (a fixed centre) and crack = k (a crack's tip)");
   const double R = p.real("radius");
+  if (!std::isfinite(R)) s.fail("radius", fmt::format("expected a finite radius > 0 m, got {}", R));
   V2 centre{};
   if (has_crack) {
     const long k = p.integer("crack");
@@ -452,7 +463,8 @@ void check_probe(const ParamValues& p, const ExperimentConfig& c, Section& s) {
     centre = edge(cs.to) ? cs.from : cs.to;
   } else {
     const auto& q = p.reals("point");
-    if (q.size() != 2) s.fail("point", fmt::format("expected [x, y] (2 numbers), got {} numbers", q.size()));
+    if (q.size() != 2 || !std::isfinite(q[0]) || !std::isfinite(q[1]))
+      s.fail("point", fmt::format("expected [x, y], two finite numbers, got {} numbers", q.size()));
     centre = {q[0], q[1]};
   }
   if (!c.geometry.plain()) return;  // any other body: checked on its lattice at every sample
