@@ -480,9 +480,9 @@ void register_j_integral_probe() {
   using K = ParamSpec::Kind;
   std::vector<ParamSpec> params = {
       {.name = "point", .kind = K::Reals, .default_value = "[]", .unit = "m",
-       .doc = "[x, y]: a fixed centre of the domain (instead of crack)"},
+       .doc = "[x, y]: a fixed centre of the domain (instead of crack; not given: [])"},
       {.name = "crack", .kind = K::Integer, .default_value = "-1", .unit = "1",
-       .doc = "index of the [[crack]] whose first tip the domain follows (instead of point)"},
+       .doc = "index (from 0) of the [[crack]] whose first tip the domain follows (instead of point; not given: -1)"},
       {.name = "radius", .kind = K::Real, .unit = "m", .doc = "outer radius of the domain (q = 1 within half of it)",
        .min = 0.0, .min_exclusive = true},
   };
