@@ -199,4 +199,14 @@ TEST_CASE("j_integral: bad input is refused with the key, and a disk meeting ano
   const auto v = sample_k_field(cfg, 0.2e6, 3.0e9, 1.0 / 3.0);
   CHECK_FALSE(v.at("r8").valid);
   CHECK_FALSE(v.at("r15").valid);
+
+  // A central crack from x = 20 to 35 mm: a point probe on its tip at 20 mm is valid with a
+  // radius of 8 mm, invalid with 16 mm, whose disk holds the crack's other tip.
+  std::string central = base.substr(0, base.find("[[crack]]")) +
+                        "[[crack]]\nfrom = [0.020, 0.020]\nto = [0.035, 0.020]\n[time]\nend = 1.0e-6\ndt = 1.0e-8\n";
+  for (const char* r : {"0.008", "0.016"})
+    central += fmt::format("[[probe]]\nname = \"r{}\"\nkind = \"j_integral\"\npoint = [0.020, 0.020]\nradius = {}\n", r + 2, r);
+  const auto w = sample_k_field(load_experiment_text(central, "j.toml"), 0.2e6, 3.0e9, 1.0 / 3.0);
+  CHECK(w.at("r008").valid);
+  CHECK_FALSE(w.at("r016").valid);
 }

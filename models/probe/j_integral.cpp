@@ -286,48 +286,56 @@ private:
   std::vector<double> vbuf_;
 };
 
-// The tip of crack k that the probe follows: the crack observer's first tip (its damage front once
-// it grew, its pre-crack end before), else the pre-crack's first end off the body's edge.
-std::optional<TipState> first_tip(const RunContext& c, size_t k) {
+// The tips of crack k: the crack observer's (their damage fronts once grown), else the
+// pre-crack's ends off the body's edge, `to` first.
+std::vector<TipState> tips_of(const RunContext& c, size_t k) {
   for (const Observer* o : c.observers)
     if (const auto* t = dynamic_cast<const CrackTips*>(o)) {
-      const auto tips = t->tips(k);
-      if (!tips.empty()) return tips.front();
+      auto tips = t->tips(k);
+      if (!tips.empty()) return tips;
     }
   const CrackSpec& cs = c.cfg.cracks[k];
   const double l = std::hypot(cs.to[0] - cs.from[0], cs.to[1] - cs.from[1]);
   const V2 u{(cs.to[0] - cs.from[0]) / l, (cs.to[1] - cs.from[1]) / l};
-  if (!on_body_edge(c.sys.grid(), cs.to)) return TipState{cs.to, u, cs.to, 0};
-  if (!on_body_edge(c.sys.grid(), cs.from)) return TipState{cs.from, {-u[0], -u[1]}, cs.from, 0};
-  return std::nullopt;
+  std::vector<TipState> out;
+  if (!on_body_edge(c.sys.grid(), cs.to)) out.push_back({cs.to, u, cs.to, 0});
+  if (!on_body_edge(c.sys.grid(), cs.from)) out.push_back({cs.from, {-u[0], -u[1]}, cs.from, 0});
+  return out;
 }
 
-// On the writer: the centre and direction now, and whether the disk lies in the body and meets no
-// other crack; every rank gets the writer's.
+// On the writer: the centre and direction now (crack = k: that crack's first tip; point: the tip
+// nearest the point within the radius gives the direction), and whether the disk lies in the
+// body, meets no other crack and holds no other tip of its own crack; every rank gets the
+// writer's.
 Frame JIntegral::locate(const RunContext& c) {
   Frame f;
   int own = -1;
+  size_t own_tip = 0;
   if (c.ranks.writer()) {
     if (crack_ >= 0) {
       own = static_cast<int>(crack_);
-      const auto t = first_tip(c, static_cast<size_t>(crack_));
-      if (t) f.centre = t->growth > 0 ? t->position : t->end, f.dir = t->dir;
+      const auto tips = tips_of(c, static_cast<size_t>(crack_));
+      if (tips.empty()) f.status = 1;
+      else f.centre = tips[0].growth > 0 ? tips[0].position : tips[0].end, f.dir = tips[0].dir;
     } else {
       f.centre = *point_;
-      double best = weight_.R;  // the crack whose tip lies nearest the point, within the radius
-      for (size_t k = 0; k < c.cfg.cracks.size(); ++k)
-        if (const auto t = first_tip(c, k)) {
-          const double d = std::hypot(t->end[0] - f.centre[0], t->end[1] - f.centre[1]);
-          if (d < best) best = d, own = static_cast<int>(k), f.dir = t->dir;
+      double best = weight_.R;
+      for (size_t k = 0; k < c.cfg.cracks.size(); ++k) {
+        const auto tips = tips_of(c, k);
+        for (size_t m = 0; m < tips.size(); ++m) {
+          const double d = std::hypot(tips[m].end[0] - f.centre[0], tips[m].end[1] - f.centre[1]);
+          if (d < best) best = d, own = static_cast<int>(k), own_tip = m, f.dir = tips[m].dir;
         }
+      }
     }
-    f.status = check_disk(c, f, own);
-    if (f.status == 0 && own >= 0) {  // the own crack's other tip must lie outside the disk too
-      const auto tips = first_tip(c, static_cast<size_t>(own));
-      const CrackSpec& cs = c.cfg.cracks[static_cast<size_t>(own)];
-      const V2 other = tips && tips->end == cs.to ? cs.from : cs.to;
-      if (!on_body_edge(c.sys.grid(), other) && std::hypot(other[0] - f.centre[0], other[1] - f.centre[1]) < weight_.R)
-        f.status = 2 + own;
+    if (f.status == 0) f.status = check_disk(c, f, own);
+    if (f.status == 0 && own >= 0) {
+      const auto tips = tips_of(c, static_cast<size_t>(own));
+      for (size_t m = 0; m < tips.size(); ++m)
+        if (m != own_tip) {
+          const V2& at = tips[m].growth > 0 ? tips[m].position : tips[m].end;
+          if (std::hypot(at[0] - f.centre[0], at[1] - f.centre[1]) < weight_.R) f.status = 2 + own;
+        }
     }
   }
   const auto share = [&](double x) { return *c.ranks.from_owner(c.ranks.writer() ? std::optional<double>(x) : std::nullopt); };
