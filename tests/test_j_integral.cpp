@@ -72,7 +72,7 @@ std::map<std::string, Value> sample_k_field(const ExperimentConfig& cfg, double 
   System S(cfg);
   const double mu = E / (2 * (1 + nu)), kappa = (3 - nu) / (1 + nu);
   for (size_t i = 0; i < S.n(); ++i) {
-    const double x = S.points.x[i] - 0.020, y = S.points.y[i] - 0.020;
+    const double x = S.points().x[i] - 0.020, y = S.points().y[i] - 0.020;
     const double r = std::hypot(x, y), th = std::atan2(y, x);
     const double a = K / (2 * mu) * std::sqrt(r / (2 * std::numbers::pi)) * (kappa - std::cos(th));
     S.u()[2 * i] = a * std::cos(0.5 * th), S.u()[2 * i + 1] = a * std::sin(0.5 * th);

@@ -62,8 +62,8 @@ std::string error_of(F&& f) {
 
 PointCloud rectangle_points(const System& S) {
   PointCloud c;
-  c.x = S.points.x, c.y = S.points.y;
-  for (size_t i = 0; i < S.n(); ++i) c.area.push_back(S.points.vol[i] / S.points.thickness);
+  c.x = S.points().x, c.y = S.points().y;
+  for (size_t i = 0; i < S.n(); ++i) c.area.push_back(S.points().vol[i] / S.points().thickness);
   return c;
 }
 
@@ -189,14 +189,14 @@ TEST_CASE("point files: a rectangle's points written as CSV (%.17g and hex float
 TEST_CASE("point families: on a lattice the cloud's families and partial volumes are the lattice code's") {
   const System S(rectangle_config());
   const PointCloud c = rectangle_points(S);
-  const BondFamily B = cloud_bond_family(c, S.horizon, S.points.thickness, S.config().discretization.partial_volume);
-  REQUIRE(B.offset == S.bonds.offset);
-  REQUIRE(B.nbr == S.bonds.nbr);
-  CHECK(B.twin == S.bonds.twin);
+  const BondFamily B = cloud_bond_family(c, S.horizon(), S.points().thickness, S.config().discretization.partial_volume);
+  REQUIRE(B.offset == S.bonds().offset);
+  REQUIRE(B.nbr == S.bonds().nbr);
+  CHECK(B.twin == S.bonds().twin);
   for (size_t k = 0; k < B.size(); ++k) {
-    CHECK(B.len[k] == S.bonds.len[k]);
-    CHECK(std::abs(B.beta[k] - S.bonds.beta[k]) <= 1e-12);
-    CHECK(std::abs(B.wv[k] - S.bonds.wv[k]) <= 1e-12 * S.bonds.wv[k]);
+    CHECK(B.len[k] == S.bonds().len[k]);
+    CHECK(std::abs(B.beta[k] - S.bonds().beta[k]) <= 1e-12);
+    CHECK(std::abs(B.wv[k] - S.bonds().wv[k]) <= 1e-12 * S.bonds().wv[k]);
   }
   // Some bonds are partial (the ramp is exercised), and every bond has its twin.
   CHECK(std::count_if(B.beta.begin(), B.beta.end(), [](double b) { return b < 1; }) > 0);
@@ -204,7 +204,7 @@ TEST_CASE("point families: on a lattice the cloud's families and partial volumes
   // Unequal cells: beta_ij = beta_ji, and j in i's row exactly when i is in j's.
   PointCloud u = c;
   for (size_t i = 0; i < u.size(); ++i) u.area[i] *= 1 + 0.5 * static_cast<double>(i % 7) / 7;
-  const BondFamily U = cloud_bond_family(u, S.horizon, 1.0, true);
+  const BondFamily U = cloud_bond_family(u, S.horizon(), 1.0, true);
   for (size_t i = 0; i < u.size(); ++i)
     for (uint32_t k = U.offset[i]; k < U.offset[i + 1]; ++k) {
       REQUIRE(U.twin[k] != BondFamily::kNoTwin);
@@ -212,11 +212,11 @@ TEST_CASE("point families: on a lattice the cloud's families and partial volumes
       CHECK(U.beta[U.twin[k]] == U.beta[k]);
     }
   // The bucket grid finds what the brute-force search finds.
-  const Families F = cloud_families(u, S.horizon, true);
+  const Families F = cloud_families(u, S.horizon(), true);
   for (size_t i = 0; i < u.size(); i += 13) {
     std::vector<uint32_t> brute;
     for (size_t j = 0; j < u.size(); ++j)
-      if (j != i && cloud_partial_volume(std::hypot(u.x[j] - u.x[i], u.y[j] - u.y[i]), S.horizon, std::sqrt(u.area[i]),
+      if (j != i && cloud_partial_volume(std::hypot(u.x[j] - u.x[i], u.y[j] - u.y[i]), S.horizon(), std::sqrt(u.area[i]),
                                          std::sqrt(u.area[j]), true) > 0)
         brute.push_back(static_cast<uint32_t>(j));
     CHECK(std::vector<uint32_t>(F.nbr.begin() + F.offset[i], F.nbr.begin() + F.offset[i + 1]) == brute);
@@ -255,8 +255,8 @@ TEST_CASE("point order: the Hilbert curve visits neighbouring cells; the order i
   // returns of about 19 dx) / 199 = 1.81 dx; along the curve fewer long jumps remain.
   double steps = 0;
   for (size_t k = 1; k < h.size(); ++k) steps += std::hypot(h.x[k] - h.x[k - 1], h.y[k] - h.y[k - 1]);
-  MESSAGE(fmt::format("mean step along the Hilbert order: {:.3f} dx", steps / static_cast<double>(h.size() - 1) / S.points.dx));
-  CHECK(steps / static_cast<double>(h.size() - 1) < 1.5 * S.points.dx);
+  MESSAGE(fmt::format("mean step along the Hilbert order: {:.3f} dx", steps / static_cast<double>(h.size() - 1) / S.points().dx));
+  CHECK(steps / static_cast<double>(h.size() - 1) < 1.5 * S.points().dx);
 }
 
 TEST_CASE("point files: bad input gives one line naming the file and what was expected") {
@@ -290,7 +290,7 @@ TEST_CASE("meshes: a structured quad mesh of a rectangle gives the lattice's poi
   const System S(rectangle_config());
   const PointCloud m = read_mesh(kData + "rectangle_quads.geo");
   REQUIRE(m.size() == S.n());
-  const double dx = S.points.dx;
+  const double dx = S.points().dx;
   // Tolerances from the nodes' offsets delta off the lattice: a centroid moves by at most delta,
   // an area by at most 4 dx delta, to first order; 1e-14 more for the arithmetic's rounding.
   const double delta = node_offset(kData + "rectangle_quads.geo", dx);
@@ -302,23 +302,23 @@ TEST_CASE("meshes: a structured quad mesh of a rectangle gives the lattice's poi
   std::set<size_t> seen;
   for (size_t k = 0; k < m.size(); ++k) {
     const long i = std::lround(m.x[k] / dx - 0.5), j = std::lround(m.y[k] / dx - 0.5);
-    const size_t l = S.points.index(static_cast<int>(i), static_cast<int>(j));
+    const size_t l = S.points().index(static_cast<int>(i), static_cast<int>(j));
     REQUIRE(l < S.n());
     seen.insert(l);
     order[l] = static_cast<uint32_t>(k);
-    CHECK(std::abs(m.x[k] - S.points.x[l]) <= 1e-12 * 0.020);  // the required 1e-12 relative
-    CHECK(std::abs(m.y[k] - S.points.y[l]) <= 1e-12 * 0.020);
-    CHECK(std::abs(m.x[k] - S.points.x[l]) <= tol_x);
-    CHECK(std::abs(m.y[k] - S.points.y[l]) <= tol_x);
+    CHECK(std::abs(m.x[k] - S.points().x[l]) <= 1e-12 * 0.020);  // the required 1e-12 relative
+    CHECK(std::abs(m.y[k] - S.points().y[l]) <= 1e-12 * 0.020);
+    CHECK(std::abs(m.x[k] - S.points().x[l]) <= tol_x);
+    CHECK(std::abs(m.y[k] - S.points().y[l]) <= tol_x);
     CHECK(std::abs(m.area[k] - dx * dx) <= tol_a);
   }
   REQUIRE(seen.size() == S.n());
   const PointCloud p = permuted(m, order);  // in the lattice's row order
-  const BondFamily B = cloud_bond_family(p, S.horizon, S.points.thickness, true);
-  REQUIRE(B.nbr == S.bonds.nbr);
+  const BondFamily B = cloud_bond_family(p, S.horizon(), S.points().thickness, true);
+  REQUIRE(B.nbr == S.bonds().nbr);
   for (size_t k = 0; k < B.size(); ++k) {
-    CHECK(std::abs(B.beta[k] - S.bonds.beta[k]) <= 1e-12);
-    CHECK(std::abs(B.wv[k] - S.bonds.wv[k]) <= tol_a / (dx * dx) * S.bonds.wv[k]);
+    CHECK(std::abs(B.beta[k] - S.bonds().beta[k]) <= 1e-12);
+    CHECK(std::abs(B.wv[k] - S.bonds().wv[k]) <= tol_a / (dx * dx) * S.bonds().wv[k]);
   }
   // Regions and sets: the body, and each edge's curve holds that edge's row or column of cells.
   CHECK(p.region_names == std::vector<std::string>{"body"});

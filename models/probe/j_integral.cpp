@@ -82,15 +82,15 @@ public:
     S_ = &S;
     state_ = S.config().model.rhs == "state_based";
     if (state_) {
-      om_ = S.rhs_model->bond_array("influence_volume");
-      kd_ = S.rhs_model->bond_array("dilatation_constant");
-      mu_ = S.rhs_model->bond_array("shear_modulus");
+      om_ = S.model().rhs().bond_array("influence_volume");
+      kd_ = S.model().rhs().bond_array("dilatation_constant");
+      mu_ = S.model().rhs().bond_array("shear_modulus");
       const ParamValues& p = S.config().model.rhs_params;
       nu_ = p.real("nu"), strain_ = p.string("plane") == "strain";
       if (!om_ || !kd_ || !mu_) throw std::runtime_error("j_integral: the state-based model lacks its bond arrays");
       dil_.assign(4 * S.n(), 0.0);
     } else {
-      cv_ = S.rhs_model->bond_array("micromodulus_volume");
+      cv_ = S.model().rhs().bond_array("micromodulus_volume");
       nu_ = kPoisson2D;
       if (!cv_) throw std::runtime_error("j_integral: the model has no bond array micromodulus_volume");
     }
@@ -111,12 +111,12 @@ private:
   Dil dil_at(size_t i) const { return {dv_[4 * i], dv_[4 * i + 1], dv_[4 * i + 2], dv_[4 * i + 3]}; }
   double bulk2d(double E) const { return strain_ ? E / (2 * (1 + nu_) * (1 - 2 * nu_)) : E / (2 * (1 - nu_)); }
   double extension(size_t i, uint32_t k, const double* u, V2* M = nullptr) const {
-    const Points& P = S_->points;
-    const uint32_t j = S_->bonds.nbr[k];
+    const Points& P = S_->points();
+    const uint32_t j = S_->bonds().nbr[k];
     const double ex = (P.x[j] - P.x[i]) + (u[2 * j] - u[2 * i]), ey = (P.y[j] - P.y[i]) + (u[2 * j + 1] - u[2 * i + 1]);
     const double l = std::sqrt(ex * ex + ey * ey);
     if (M) *M = {ex / l, ey / l};
-    return l - S_->bonds.len[k];
+    return l - S_->bonds().len[k];
   }
   const System* S_ = nullptr;
   bool state_ = false, strain_ = false;
@@ -138,7 +138,7 @@ void ModelTerms::prepare(const Ranks& ranks, const std::vector<size_t>& ring, co
 // The state-based point quantities (state_based.cpp's header): m, theta, X = (2/m)(k' theta - (4/m) D).
 ModelTerms::Dil ModelTerms::dilatation(size_t i, const double* u) const {
   Dil d;
-  const BondFamily& B = S_->bonds;
+  const BondFamily& B = S_->bonds();
   double m = 0, s = 0;
   for (uint32_t k = B.offset[i]; k < B.offset[i + 1]; ++k) {
     m += (*kd_)[k] * B.len[k];
@@ -149,7 +149,7 @@ ModelTerms::Dil ModelTerms::dilatation(size_t i, const double* u) const {
   double D = 0;
   for (uint32_t k = B.offset[i]; k < B.offset[i + 1]; ++k)
     if (!B.broken[k]) D += (*mu_)[k] * (*kd_)[k] * (extension(i, k, u) - 0.5 * d.theta * B.len[k]);
-  d.kp = bulk2d(S_->points.E[i]);
+  d.kp = bulk2d(S_->points().E[i]);
   d.X = 2 * d.inv_m * (d.kp * d.theta - 4 * d.inv_m * D);
   return d;
 }
@@ -164,8 +164,8 @@ bool invert(const M2& K, M2& out) {
 }
 
 PointTerms ModelTerms::at(size_t i, const double* u, const double* v) const {
-  const Points& P = S_->points;
-  const BondFamily& B = S_->bonds;
+  const Points& P = S_->points();
+  const BondFamily& B = S_->bonds();
   PointTerms o;
   M2 K{}, A{}, Bv{};
   V2 dE{}, dR{};
@@ -361,7 +361,7 @@ int JIntegral::check_disk(const RunContext& c, const Frame& f, int own) const {
       const double x = G.x0 + (i + 0.5) * dx, y = G.y0 + (j + 0.5) * dx;
       if (std::hypot(x - f.centre[0], y - f.centre[1]) < R && G.at(i, j) < 0) return 1;
     }
-  const double reach = R + c.sys.horizon;
+  const double reach = R + c.sys.horizon();
   for (size_t k = 0; k < c.cfg.cracks.size(); ++k) {
     if (static_cast<int>(k) == own) continue;
     const CrackSpec& cs = c.cfg.cracks[k];
@@ -379,7 +379,7 @@ int JIntegral::check_disk(const RunContext& c, const Frame& f, int own) const {
 void JIntegral::measure(RunContext& c) {
   frame_ = locate(c);
   const System& S = c.sys;
-  const MaterialProps at_centre = S.material->at(frame_.centre[0], frame_.centre[1]);
+  const MaterialProps at_centre = S.model().material().at(frame_.centre[0], frame_.centre[1]);
   Eprime_ = model_.e_prime(at_centre.E), G0_ = at_centre.G0;
   if (!valid()) {
     (void)S.global_initiation_time();  // collective: every rank calls it at every sample
@@ -388,7 +388,7 @@ void JIntegral::measure(RunContext& c) {
   const Points& G = S.grid();
   const double R = weight_.R, dx = G.dx;
   domain_.clear(), ring_.clear();
-  const double reach = R + S.horizon + dx;  // every bond of a disk point (partial volumes reach past the horizon)
+  const double reach = R + S.horizon() + dx;  // every bond of a disk point (partial volumes reach past the horizon)
   const auto [i0, i1] = cells(frame_.centre[0] - reach, frame_.centre[0] + reach, G.x0, dx, G.nx);
   const auto [j0, j1] = cells(frame_.centre[1] - reach, frame_.centre[1] + reach, G.y0, dx, G.ny);
   for (int j = j0; j <= j1; ++j)
@@ -405,7 +405,7 @@ void JIntegral::measure(RunContext& c) {
   const double* u = S.u();
   model_.prepare(c.ranks, ring_, u);
   const double* v = c.ranks.with_ghosts(S.v(), 2, vbuf_);
-  const Points& P = S.points;
+  const Points& P = S.points();
   const V2 e = frame_.dir;
   std::vector<std::array<double, 3>> parts(domain_.size());  // per point: all, area term, kinetic terms
   for (size_t n = 0; n < domain_.size(); ++n) {
