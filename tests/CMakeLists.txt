@@ -25,6 +25,7 @@ pdlab_test(test_state_based verification test_state_based.cpp)
 # Every registered right-hand side through the same checks of the RightHandSide contract.
 pdlab_test(test_conformance verification test_conformance.cpp)
 pdlab_test(test_critical_energy verification test_critical_energy.cpp)
+pdlab_test(test_quasi_static verification test_quasi_static.cpp)
 pdlab_test(test_registry registry test_registry.cpp)
 pdlab_test(test_observers registry test_observers.cpp)
 pdlab_test(test_comm mpi test_comm.cpp)

@@ -38,9 +38,21 @@ namespace {
 
 // Every stop time after t = 0 (stops.hpp), with what is taken there (the motion loads' corners:
 // nothing, the step only lands there).
-std::vector<Stop> plan_stops(const ExperimentConfig& cfg, double dt, const std::vector<double>& breakpoints) {
+// An integrator with stops of its own (Integrator::fixed_stops: a quasi-static run's load steps)
+// samples history at each, and takes each snapshot at the first of them at or after its time.
+std::vector<Stop> plan_stops(const ExperimentConfig& cfg, double dt, const std::vector<double>& breakpoints,
+                             const Integrator& integ) {
   const double end = cfg.time.end, hi = cfg.output.history_interval;
   std::vector<Stop> stops;
+  if (const std::vector<double> own = integ.fixed_stops(end); !own.empty()) {
+    for (double t : own) stops.push_back({t, true, false});
+    for (double q : cfg.output.snapshots) {
+      if (q <= 0) continue;  // taken at the start
+      const auto it = std::find_if(stops.begin(), stops.end(), [&](const Stop& s) { return s.t >= q * (1 - 1e-12); });
+      if (it != stops.end()) it->snapshot = true;
+    }
+    return stops;
+  }
   for (double t : stop_times(cfg, dt, breakpoints)) {
     if (t <= 0) continue;
     Stop s{t, std::abs(std::remainder(t, hi)) <= 1e-9 * dt || t == end, false};
@@ -63,7 +75,7 @@ public:
     ctx_ = std::make_unique<RunContext>(cfg, opt, *sys_, *integ_);
     RunContext& c = *ctx_;
     c.dt = dt_, c.stable_dt = stable_, c.fault_cause = fault_cause();
-    c.stops = plan_stops(cfg, dt_, sys_->load_breakpoints());
+    c.stops = plan_stops(cfg, dt_, sys_->load_breakpoints(), *integ_);
     c.source_file = ck_ ? ck_->meta.value("source_file", cfg.file) : cfg.file;
     c.resumed = ck_.has_value(), c.resumed_from = ck_path_;
     c.result = &result_;

@@ -105,6 +105,10 @@ private:
 
 // The point must lie on the plate (to a relative 1e-9 of its larger side).
 void check_point(const ParamValues& p, const ExperimentConfig& c, Section& s) {
+  // A wave's arrival has no meaning in a sequence of equilibria (Integrator::quasi_static).
+  if (Registry<Integrator>::instance().find(c.time.integrator)->make(c.time.params)->quasi_static())
+    s.fail("kind", fmt::format("expected no arrival probe in a quasi-static run (time.integrator = \"{}\" solves for "
+                               "equilibria: no wave travels)", c.time.integrator));
   const auto& q = p.reals("point");
   const double L = c.geometry.length, W = c.geometry.width, tol = 1e-9 * std::max(L, W);
   if (q[0] < -tol || q[0] > L + tol || q[1] < -tol || q[1] > W + tol)

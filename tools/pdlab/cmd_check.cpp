@@ -11,6 +11,7 @@
 #include "pdlab/config.hpp"
 #include "pdlab/shapes.hpp"
 #include "pdlab/estimate.hpp"
+#include "pdlab/integrator.hpp"
 #include "pdlab/simulation.hpp"
 #include "pdlab/stops.hpp"
 #include "pdlab/study.hpp"
@@ -68,6 +69,12 @@ int check_experiment(const CheckArgs& a) {
   fmt::print("stable dt:       {:.6g} s (Silling & Askari 2005)\n", stable);
   fmt::print("dt:              {:.6g} s = {:.3f} x stable{}\n", dt, dt / stable,
              dt > stable && !cfg.time.allow_unstable ? "  -- REFUSED: above the stable estimate" : "");
+  const auto* integ = Registry<Integrator>::instance().find(cfg.time.integrator);
+  if (const auto made = integ->make(cfg.time.params); made->quasi_static()) {  // equilibria: no time steps to count
+    fmt::print("steps:           {} load steps, each relaxed to equilibrium (its iterations depend on the body)\n",
+               made->fixed_stops(cfg.time.end).size());
+    return kExitOk;
+  }
   fmt::print("steps:           {}\n", steps_line(cfg, steps));
   const double est = estimated_seconds(cfg, static_cast<double>(steps) * static_cast<double>(S.bonds.size()),
                                        omp_get_max_threads());

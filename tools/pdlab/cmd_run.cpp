@@ -98,9 +98,14 @@ void print_summary(std::FILE* to, const ExperimentConfig& cfg, const nlohmann::j
   auto us = [](const nlohmann::json& v) {
     return v.is_null() ? std::string("not reached") : fmt::format("{:.2f} us", v.get<double>() * 1e6);
   };
-  fmt::print(to, "{}: {} points, {} bonds, {} steps of {:.4g} s (stable estimate {:.4g} s)\n", cfg.experiment.name,
-             s["points"].get<size_t>(), s["bonds"].get<size_t>(), s["steps"].get<long>(), s["dt"].get<double>(),
-             s["stable_dt"].get<double>());
+  const auto& st = s["integrator_stats"];
+  if (st.contains("iterations_per_step"))  // a quasi-static run: load steps, not time steps
+    fmt::print(to, "{}: {} points, {} bonds, {} load steps, {} relaxation iterations\n", cfg.experiment.name,
+               s["points"].get<size_t>(), s["bonds"].get<size_t>(), s["steps"].get<long>(), st["iterations"].get<long>());
+  else
+    fmt::print(to, "{}: {} points, {} bonds, {} steps of {:.4g} s (stable estimate {:.4g} s)\n", cfg.experiment.name,
+               s["points"].get<size_t>(), s["bonds"].get<size_t>(), s["steps"].get<long>(), s["dt"].get<double>(),
+               s["stable_dt"].get<double>());
   for (const auto& [name, p] : s["probes"].items())  // the probes that measure an arrival
     if (p.contains("arrival_time")) fmt::print(to, "  probe {:<14} arrival    {}\n", name, us(p["arrival_time"]));
   if (!cfg.cracks.empty()) {

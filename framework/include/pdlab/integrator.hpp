@@ -7,7 +7,10 @@
 // step.
 #pragma once
 #include <cmath>
+#include <functional>
+#include <optional>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -16,6 +19,14 @@
 #include "pdlab/system.hpp"
 
 namespace pdlab {
+
+// A column of history.csv that an integrator fills itself (quasi_static: the iterations and the
+// residual of the last equilibrium), written after the observers' columns.
+struct SolverColumn {
+  std::string name, unit;
+  std::function<double()> value;
+  bool integer = false;
+};
 
 class Integrator {
 public:
@@ -40,6 +51,19 @@ public:
   // state holds the held points, ghosts included, and every global quantity is a reduction) says
   // so; the driver refuses the others under mpirun.
   virtual bool can_decompose() const { return false; }
+  // An integrator that visits fixed values of t of its own (quasi_static: its load steps) names
+  // them, in (0, end], the last one end: the run's stops are exactly these, each a history sample,
+  // a snapshot taken at the first of them at or after each snapshot time. Empty (default): the
+  // driver plans the stops (history_interval, snapshots, the motion loads' corners).
+  virtual std::vector<double> fixed_stops(double /*end*/) const { return {}; }
+  // Solves for equilibria of a load parameter t rather than integrating motion in time: v is 0 at
+  // every accepted step, and the energy account's dynamic balance and guard do not apply to it.
+  virtual bool quasi_static() const { return false; }
+  // The work the loads did so far [J] where the integrator keeps its own account (quasi_static:
+  // the trapezoid rule over its equilibria); nullopt where the energy observer integrates power.
+  virtual std::optional<double> load_work() const { return std::nullopt; }
+  // Its own history.csv columns (SolverColumn), read at every history sample.
+  virtual std::vector<SolverColumn> history_columns() const { return {}; }
   virtual void save_state(nlohmann::json& /*scalars*/, std::vector<double>& /*arrays*/) const {}
   virtual void restore_state(const nlohmann::json& /*scalars*/, const std::vector<double>& /*arrays*/) {}
 };

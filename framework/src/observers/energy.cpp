@@ -5,6 +5,10 @@
 // guard that stops a run whose total energy exceeds energy_bound times what the loads put in
 // (a blow-up). The last state that
 // passed the guard is kept; an unstable run writes it to last_good.h5.
+// A quasi-static run (Integrator::quasi_static: a sequence of equilibria, v = 0 at each) has no
+// power to integrate and no dynamic balance to guard: the work of the loads is the integrator's
+// own account (Integrator::load_work: the trapezoid rule over the equilibria in displacement),
+// and the guard is off.
 #include <algorithm>
 
 #include <fmt/core.h>
@@ -32,6 +36,7 @@ public:
   }
 
   void step(RunContext& c, long, double t) override {
+    if (c.integ.quasi_static()) return quasi_static_step(c, t);
     const double p = c.sys.load_power(t, c.sys.v());
     work_ += 0.5 * (p + last_power_) * (t - last_t_) + c.system.take_impulse_work();
     last_power_ = p, last_t_ = t;
@@ -43,7 +48,7 @@ public:
     K_ = S.kinetic_energy(), U_ = S.strain_energy(), S_ = S.spring_energy();
     // Total energy never exceeds what the loads put in plus the initial energy, in exact arithmetic.
     const double bound = c.cfg.time.energy_bound * std::max({work_ + e_floor_ref_, e_floor_ref_, 1e-30});
-    if (K_ + U_ + S_ > bound)
+    if (K_ + U_ + S_ > bound && !c.integ.quasi_static())
       throw UnstableError(fmt::format("total energy {:.4g} J exceeds {} x the work done by loads plus the initial energy "
                                       "({:.4g} J + {:.4g} J) at step {}, t = {:.6g} s; likely cause: {}",
                                       K_ + U_ + S_, c.cfg.time.energy_bound, work_, e_floor_ref_, c.integ.steps(), s.t,
@@ -98,6 +103,13 @@ public:
   }
 
 private:
+  // The integrator's own account of the loads' work (Integrator::load_work).
+  void quasi_static_step(RunContext& c, double t) {
+    c.system.take_impulse_work();  // the prescribed velocities the step sets carry no work here
+    work_ = c.integ.load_work().value_or(0.0);
+    last_t_ = t;
+  }
+
   double work_ = 0, last_power_ = 0, last_t_ = 0, e_floor_ref_ = 0;  // e_floor_ref_: the initial energy K0 + U0
   double K_ = 0, U_ = 0, S_ = 0;  // at the last sample (S_: the springs' energy)
   std::vector<double> good_state_;

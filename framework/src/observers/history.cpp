@@ -29,6 +29,8 @@ public:
     cols_.push_back({"time", "s", {}, 9});
     for (Observer* o : c.observers)
       if (o != this) o->columns(cols_);
+    for (const SolverColumn& sc : c.integ.history_columns())
+      cols_.push_back({sc.name, sc.unit, [f = sc.value] { return std::optional<double>(f()); }, 9, sc.integer});
     keep_ = c.result && (c.opt.keep_results || !c.writes_files());
     if (keep_) {
       c.result->history_columns.clear(), c.result->history_units.clear();
