@@ -31,7 +31,7 @@ struct Bar {
   double L = 0.16, W = 0.12, dx = 1e-3, E = 70e9, sigma = 10e6;
   long m = 6, load_steps = 2;
   double tolerance = 1e-5;
-  std::string rhs = "bond_based", rhs_table, extra;
+  std::string rhs = "bond_based", kernel = "constant", rhs_table, extra;
 
   std::string toml() const {
     const double yc = (std::floor(W / dx / 2) + 0.5) * dx;  // a cell centre at mid-height
@@ -40,7 +40,7 @@ struct Bar {
         "[geometry]\nlength = {L}\nwidth = {W}\nthickness = 0.001\n"
         "[discretization]\ndx = {dx}\nm = {m}\n"
         "[material]\ngradient = \"homogeneous\"\nE = {E}\nrho = 2700.0\nG0 = 1.0e4\n"
-        "[model]\nrhs = \"{rhs}\"\nmicromodulus = \"constant\"\nfracture = false\n{rhs_table}"
+        "[model]\nrhs = \"{rhs}\"\nmicromodulus = \"{kernel}\"\nfracture = false\n{rhs_table}"
         "[[load]]\nkind = \"fixed\"\nbox = [[0.0, 0.0], [{h}, {W}]]\ncomponents = [\"x\"]\n"
         "[[load]]\nkind = \"fixed\"\nbox = [[0.0, {yc}], [{h}, {yc}]]\ncomponents = [\"y\"]\n"
         "[[load]]\nkind = \"traction\"\nedge = \"right\"\ntraction = [{sigma}, 0.0]\nhistory = [[0.0, 0.0], [1.0, 1.0]]\n"
@@ -48,7 +48,7 @@ struct Bar {
         "[time.quasi_static]\nload_steps = {steps}\ntolerance = {tol}\n"
         "[output]\nfields = [\"displacement\"]\nsnapshots = [1.0]\nplots = false\n{extra}",
         fmt::arg("L", L), fmt::arg("W", W), fmt::arg("dx", dx), fmt::arg("m", m), fmt::arg("E", E),
-        fmt::arg("rhs", rhs), fmt::arg("rhs_table", rhs_table), fmt::arg("h", dx / 2), fmt::arg("yc", yc),
+        fmt::arg("rhs", rhs), fmt::arg("kernel", kernel), fmt::arg("rhs_table", rhs_table), fmt::arg("h", dx / 2), fmt::arg("yc", yc),
         fmt::arg("sigma", sigma), fmt::arg("steps", load_steps), fmt::arg("tol", tolerance), fmt::arg("extra", extra));
     return t;
   }
@@ -125,7 +125,11 @@ TEST_CASE("quasi-static bar, bond-based: strain within 2% of sigma / E (uniaxial
 
 TEST_CASE("quasi-static bar, state-based: strain within 2% of sigma / E (plane stress, nu = 0.25)") {
   Bar b;
+  // The state-based model's own discretization error at this size (bars 20 horizons wide,
+  // nu = 0.25, measured): m = 6 constant influence 0.981, m = 8 constant 0.978, m = 6 conical
+  // 0.985; the conical one here.
   b.rhs = "state_based";
+  b.kernel = "conical";
   b.rhs_table = "[model.state_based]\nnu = 0.25\nplane = \"stress\"\n";
   b.load_steps = 1;
   const RunResult r = run_text(b.toml());

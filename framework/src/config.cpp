@@ -489,7 +489,11 @@ static void read_time(Section& top, ExperimentConfig& c) {
   if (c.time.dt && c.time.safety) s.fail("safety", "conflicts with dt: give one of dt or safety");
   // A quasi-static run (Integrator::quasi_static) takes no time step: where neither is given, the
   // run's reported dt is the stable estimate.
-  const bool equilibria = Registry<Integrator>::instance().find(c.time.integrator)->make(c.time.params)->quasi_static();
+  bool equilibria = false;
+  try {  // a factory that refuses its parameters says so where the run builds it, as before
+    equilibria = Registry<Integrator>::instance().find(c.time.integrator)->make(c.time.params)->quasi_static();
+  } catch (const std::exception&) {
+  }
   if (!c.time.dt && !c.time.safety && equilibria) c.time.safety = 1.0;
   if (!c.time.dt && !c.time.safety) s.fail("dt", "missing: give one of dt (s) or safety (fraction of the stable step)");
   if (c.time.dt && *c.time.dt > c.time.end) s.fail("dt", fmt::format("expected dt <= end ({} s), got {}", c.time.end, *c.time.dt));

@@ -106,7 +106,12 @@ private:
 // The point must lie on the plate (to a relative 1e-9 of its larger side).
 void check_point(const ParamValues& p, const ExperimentConfig& c, Section& s) {
   // A wave's arrival has no meaning in a sequence of equilibria (Integrator::quasi_static).
-  if (Registry<Integrator>::instance().find(c.time.integrator)->make(c.time.params)->quasi_static())
+  bool equilibria = false;
+  try {  // a factory that refuses its parameters says so where the run builds it
+    equilibria = Registry<Integrator>::instance().find(c.time.integrator)->make(c.time.params)->quasi_static();
+  } catch (const std::exception&) {
+  }
+  if (equilibria)
     s.fail("kind", fmt::format("expected no arrival probe in a quasi-static run (time.integrator = \"{}\" solves for "
                                "equilibria: no wave travels)", c.time.integrator));
   const auto& q = p.reals("point");

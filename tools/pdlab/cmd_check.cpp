@@ -70,7 +70,12 @@ int check_experiment(const CheckArgs& a) {
   fmt::print("dt:              {:.6g} s = {:.3f} x stable{}\n", dt, dt / stable,
              dt > stable && !cfg.time.allow_unstable ? "  -- REFUSED: above the stable estimate" : "");
   const auto* integ = Registry<Integrator>::instance().find(cfg.time.integrator);
-  if (const auto made = integ->make(cfg.time.params); made->quasi_static()) {  // equilibria: no time steps to count
+  std::unique_ptr<Integrator> made;
+  try {  // a factory that refuses its parameters says so where the run builds it
+    made = integ->make(cfg.time.params);
+  } catch (const std::exception&) {
+  }
+  if (made && made->quasi_static()) {  // equilibria: no time steps to count
     fmt::print("steps:           {} load steps, each relaxed to equilibrium (its iterations depend on the body)\n",
                made->fixed_stops(cfg.time.end).size());
     return kExitOk;
