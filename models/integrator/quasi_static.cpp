@@ -48,20 +48,20 @@ struct SystemReads {
   static void setup(const System& S, std::vector<double>& rho, std::vector<double>& lam, std::vector<uint8_t>& free) {
     const size_t n = S.n();
     std::vector<double> ksum, k;
-    S.rhs_model->stiffness_sum(ksum);
-    for (const auto& L : S.loads) {
+    S.model().stiffness_sum(ksum);
+    for (const auto& L : S.loads()) {
       k.resize(L.idx.size());
-      if (L.prescribed || !L.load->stiffness({L.idx, S.points, S.u(), S.v()}, k.data())) continue;
+      if (L.prescribed || !L.load->stiffness({L.idx, S.points(), S.u(), S.v()}, k.data())) continue;
       for (size_t q = 0; q < L.idx.size(); ++q) ksum[L.idx[q]] += 0.5 * k[q];
     }
     const double kmax = *std::max_element(ksum.begin(), ksum.end());
     rho.assign(2 * n, 0.0), lam.assign(2 * n, 0.0), free.assign(2 * n, 1);
     for (size_t i = 0; i < n; ++i)
       for (int c = 0; c < 2; ++c) {
-        rho[2 * i + c] = S.points.rho[i];
+        rho[2 * i + c] = S.points().rho[i];
         lam[2 * i + c] = ksum[i] > 0 ? ksum[i] : (kmax > 0 ? kmax : 1.0);  // a point with no bonds: any mass
       }
-    for (const auto& L : S.loads)
+    for (const auto& L : S.loads())
       for (uint32_t i : L.idx)
         for (int c = 0; c < 2; ++c)
           if (L.prescribed >> c & 1) free[2 * i + c] = 0;
@@ -71,7 +71,7 @@ struct SystemReads {
   // evaluation.
   static void load_forces(const System& S, double t, std::vector<double>& G, std::vector<double>& buf) {
     G.assign(2 * S.n(), 0.0);
-    for (const auto& L : S.loads) {
+    for (const auto& L : S.loads()) {
       if (L.prescribed) {
         for (size_t q = 0; q < L.idx.size(); ++q)
           for (int c = 0; c < 2; ++c) G[2 * L.idx[q] + c] += L.reaction[2 * q + c];
@@ -80,9 +80,9 @@ struct SystemReads {
       if (L.load->stores_energy()) continue;
       buf.resize(2 * L.idx.size());
       double factor = 1;
-      if (!L.load->force_density(t, {L.idx, S.points, S.u(), S.v()}, buf.data(), factor)) continue;
+      if (!L.load->force_density(t, {L.idx, S.points(), S.u(), S.v()}, buf.data(), factor)) continue;
       for (size_t q = 0; q < L.idx.size(); ++q)
-        for (int c = 0; c < 2; ++c) G[2 * L.idx[q] + c] += buf[2 * q + c] * factor * S.points.vol[L.idx[q]];
+        for (int c = 0; c < 2; ++c) G[2 * L.idx[q] + c] += buf[2 * q + c] * factor * S.points().vol[L.idx[q]];
     }
   }
   // The largest applied force density of a point at t [N/m^3]: the force loads' (springs, whose
@@ -90,17 +90,17 @@ struct SystemReads {
   // last evaluation.
   static double applied(const System& S, double t, std::vector<double>& buf, bool reactions = true) {
     double best = 0;
-    for (const auto& L : S.loads) {
+    for (const auto& L : S.loads()) {
       if (L.prescribed) {
         if (!reactions) continue;
         for (size_t q = 0; q < L.idx.size(); ++q)
-          best = std::max(best, std::hypot(L.reaction[2 * q], L.reaction[2 * q + 1]) / S.points.vol[L.idx[q]]);
+          best = std::max(best, std::hypot(L.reaction[2 * q], L.reaction[2 * q + 1]) / S.points().vol[L.idx[q]]);
         continue;
       }
       if (L.load->stores_energy()) continue;
       buf.resize(2 * L.idx.size());
       double factor = 1;
-      if (!L.load->force_density(t, {L.idx, S.points, S.u(), S.v()}, buf.data(), factor)) continue;
+      if (!L.load->force_density(t, {L.idx, S.points(), S.u(), S.v()}, buf.data(), factor)) continue;
       for (size_t q = 0; q < L.idx.size(); ++q)
         best = std::max(best, std::hypot(buf[2 * q], buf[2 * q + 1]) * std::abs(factor));
     }
@@ -141,7 +141,7 @@ public:
       ++steps_;
       t_ = t1;
       System& S = *sys_;
-      if (S.after_step) S.after_step(steps_, t_, S.u(), S.v());
+      S.equilibrium_accepted(steps_, t_);
     }
   }
 
@@ -169,7 +169,7 @@ public:
       its.push_back(r.iterations), res.push_back(r.residual), rel.push_back(r.relaxations), br.push_back(r.broken),
           total += r.iterations;
     return {{"method", "adr"}, {"load_steps", steps_}, {"steps", steps_}, {"rejected_steps", 0},
-            {"tolerance", tol_}, {"iterations", total}, {"rhs_evaluations", sys_ ? sys_->rhs_evaluations : 0},
+            {"tolerance", tol_}, {"iterations", total}, {"rhs_evaluations", sys_ ? sys_->counters().rhs_evaluations : 0},
             {"iterations_per_step", its}, {"residual_per_step", res}, {"relaxations_per_step", rel},
             {"broken_bonds_per_step", br}};
   }

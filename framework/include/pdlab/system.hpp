@@ -123,6 +123,12 @@ public:
   // prescribed u and v are set on their points (enforce_motion), then the after-step hook runs
   // with the state as it now stands.
   void step_accepted(long step, double t);
+  // What a quasi-static solver calls at each equilibrium: the after-step hook runs on the state as
+  // it stands, the motion loads' points left where the solve put them (their velocities are the
+  // solver's, zero at equilibrium, not the loads' rates).
+  void equilibrium_accepted(long step, double t) {
+    if (after_step_) after_step_(step, t, u(), v());
+  }
   // The after-step hook (the driver hangs the observers' step() here: probes, work of loads, fault
   // checks, interrupts, checkpoints). May throw UnstableError or another exception to stop the
   // run; it propagates out of the integrator's advance_to.
