@@ -77,13 +77,16 @@ def field_maps(out, quiet):
     return written
 
 
+def _history(out):
+    """The rows of OUT/history.csv as dicts; [] where it is missing or empty."""
+    path = os.path.join(out, "history.csv")
+    return list(pdlab_io.history_rows(path)) if os.path.exists(path) else []
+
+
 def crack_history(out):
     """Length of every crack and speed of every tip against time, labelled (history.csv's
     crack<c>_length and crack<c>_tip<k>_speed columns)."""
-    path = os.path.join(out, "history.csv")
-    if not os.path.exists(path):
-        return []
-    rows = list(pdlab_io.history_rows(path))
+    rows = _history(out)
     if not rows:
         return []
     names = rows[0].keys()
@@ -119,10 +122,7 @@ def j_history(out):
     """J(t) and K(t) of every j_integral probe (history.csv's probe_<name>_J and probe_<name>_K;
     empty cells, where the probe was invalid, are gaps), with G0 at the probe's centre at the end
     of the run and the crack's initiation time from summary.json. OUT/j_integral_<name>.png."""
-    path = os.path.join(out, "history.csv")
-    if not os.path.exists(path):
-        return []
-    rows = list(pdlab_io.history_rows(path))
+    rows = _history(out)
     if not rows:
         return []
     probes = [n[len("probe_"):-len("_J")] for n in rows[0] if n.startswith("probe_") and n.endswith("_J")

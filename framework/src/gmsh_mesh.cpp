@@ -121,41 +121,47 @@ struct Elements {
   std::vector<size_t> corner_at{0};
 };
 
+// Calls f(nn, primary, v) for every element of dimension `dim` on entity `tag`: nn its nodes,
+// primary its corner nodes, v its node tags.
+template <class F>
+void for_each_element(int dim, int tag, F&& f) {
+  std::vector<int> types;
+  std::vector<std::vector<size_t>> tags, conn;
+  gmsh::model::mesh::getElements(types, tags, conn, dim, tag);
+  for (size_t t = 0; t < types.size(); ++t) {
+    std::string name;
+    int edim = 0, order = 0, nn = 0, primary = 0;
+    std::vector<double> local;
+    gmsh::model::mesh::getElementProperties(types[t], name, edim, order, nn, local, primary);
+    for (size_t e = 0; e < tags[t].size(); ++e) f(nn, primary, conn[t].data() + e * static_cast<size_t>(nn));
+  }
+}
+
 // Appends the points of surface `s` (region `region`) to c, checking that it lies in one plane z.
 void surface_points(const std::string& path, int s, int32_t region, const std::unordered_map<size_t, Node>& nodes,
                     PointCloud& c, Elements& el, double& z0) {
-  std::vector<int> types;
-  std::vector<std::vector<size_t>> tags, conn;
-  gmsh::model::mesh::getElements(types, tags, conn, 2, s);
-  for (size_t t = 0; t < types.size(); ++t) {
-    std::string name;
-    int dim = 0, order = 0, nn = 0, primary = 0;
-    std::vector<double> local;
-    gmsh::model::mesh::getElementProperties(types[t], name, dim, order, nn, local, primary);
-    if (primary < 3 || nn <= 0) continue;
-    for (size_t e = 0; e < tags[t].size(); ++e) {
-      const size_t* v = conn[t].data() + e * static_cast<size_t>(nn);
-      // The polygon of the corner nodes, relative to its first corner (for round-off).
-      const Node& p0 = nodes.at(v[0]);
-      double a2 = 0, cx = 0, cy = 0;
-      for (int k = 0; k < primary; ++k) {
-        const Node& p = nodes.at(v[k]);
-        const Node& q = nodes.at(v[(k + 1) % primary]);
-        if (std::isnan(z0)) z0 = p.z;
-        if (std::abs(p.z - z0) > 1e-9 * (1 + std::abs(z0) + std::abs(p.x - p0.x) + std::abs(p.y - p0.y)))
-          throw InputError(path, 0, "", fmt::format("node {} lies at z = {}, off the plane z = {} (expected a 2D mesh in one plane)", v[k], p.z, z0));
-        const double px = p.x - p0.x, py = p.y - p0.y, qx = q.x - p0.x, qy = q.y - p0.y;
-        const double w = px * qy - qx * py;
-        a2 += w, cx += (px + qx) * w, cy += (py + qy) * w;
-      }
-      c.x.push_back(a2 != 0 ? p0.x + cx / (3 * a2) : p0.x);
-      c.y.push_back(a2 != 0 ? p0.y + cy / (3 * a2) : p0.y);
-      c.area.push_back(std::abs(a2) / 2);
-      c.region.push_back(region);
-      el.corner.insert(el.corner.end(), v, v + primary);
-      el.corner_at.push_back(el.corner.size());
+  for_each_element(2, s, [&](int nn, int primary, const size_t* v) {
+    if (primary < 3 || nn <= 0) return;
+    // The polygon of the corner nodes, relative to its first corner (for round-off).
+    const Node& p0 = nodes.at(v[0]);
+    double a2 = 0, cx = 0, cy = 0;
+    for (int k = 0; k < primary; ++k) {
+      const Node& p = nodes.at(v[k]);
+      const Node& q = nodes.at(v[(k + 1) % primary]);
+      if (std::isnan(z0)) z0 = p.z;
+      if (std::abs(p.z - z0) > 1e-9 * (1 + std::abs(z0) + std::abs(p.x - p0.x) + std::abs(p.y - p0.y)))
+        throw InputError(path, 0, "", fmt::format("node {} lies at z = {}, off the plane z = {} (expected a 2D mesh in one plane)", v[k], p.z, z0));
+      const double px = p.x - p0.x, py = p.y - p0.y, qx = q.x - p0.x, qy = q.y - p0.y;
+      const double w = px * qy - qx * py;
+      a2 += w, cx += (px + qx) * w, cy += (py + qy) * w;
     }
-  }
+    c.x.push_back(a2 != 0 ? p0.x + cx / (3 * a2) : p0.x);
+    c.y.push_back(a2 != 0 ? p0.y + cy / (3 * a2) : p0.y);
+    c.area.push_back(std::abs(a2) / 2);
+    c.region.push_back(region);
+    el.corner.insert(el.corner.end(), v, v + primary);
+    el.corner_at.push_back(el.corner.size());
+  });
 }
 
 // The points of the elements that share an edge with a line element of each physical curve.
@@ -163,18 +169,9 @@ void curve_sets(const std::vector<Group>& curves, const Elements& el, PointCloud
   for (const Group& g : curves) {
     std::vector<uint64_t> edges;
     for (int curve : g.entities) {
-      std::vector<int> types;
-      std::vector<std::vector<size_t>> tags, conn;
-      gmsh::model::mesh::getElements(types, tags, conn, 1, curve);
-      for (size_t t = 0; t < types.size(); ++t) {
-        std::string name;
-        int dim = 0, order = 0, nn = 0, primary = 0;
-        std::vector<double> local;
-        gmsh::model::mesh::getElementProperties(types[t], name, dim, order, nn, local, primary);
-        if (nn < 2) continue;
-        for (size_t e = 0; e < tags[t].size(); ++e)
-          edges.push_back(edge_key(conn[t][e * static_cast<size_t>(nn)], conn[t][e * static_cast<size_t>(nn) + 1]));
-      }
+      for_each_element(1, curve, [&](int nn, int, const size_t* v) {
+        if (nn >= 2) edges.push_back(edge_key(v[0], v[1]));
+      });
     }
     std::sort(edges.begin(), edges.end());
     PointSet set{g.name, 1, {}};

@@ -71,18 +71,24 @@ struct SystemReads {
   // evaluation.
   static void load_forces(const System& S, double t, std::vector<double>& G, std::vector<double>& buf) {
     G.assign(2 * S.n(), 0.0);
-    for (const auto& L : S.loads()) {
-      if (L.prescribed) {
+    for (const auto& L : S.loads())
+      if (L.prescribed)
         for (size_t q = 0; q < L.idx.size(); ++q)
           for (int c = 0; c < 2; ++c) G[2 * L.idx[q] + c] += L.reaction[2 * q + c];
-        continue;
-      }
-      if (L.load->stores_energy()) continue;
+    for_each_force_density(S, t, buf, [&](uint32_t i, double bx, double by) {
+      G[2 * i] += bx * S.points().vol[i], G[2 * i + 1] += by * S.points().vol[i];
+    });
+  }
+  // Calls f(i, bx, by) with the force density b [N/m^3] of each point of each force load at t
+  // (springs excluded: their force is a reaction of the state, their work stored).
+  template <class F>
+  static void for_each_force_density(const System& S, double t, std::vector<double>& buf, F&& f) {
+    for (const auto& L : S.loads()) {
+      if (L.prescribed || L.load->stores_energy()) continue;
       buf.resize(2 * L.idx.size());
       double factor = 1;
       if (!L.load->force_density(t, {L.idx, S.points(), S.u(), S.v()}, buf.data(), factor)) continue;
-      for (size_t q = 0; q < L.idx.size(); ++q)
-        for (int c = 0; c < 2; ++c) G[2 * L.idx[q] + c] += buf[2 * q + c] * factor * S.points().vol[L.idx[q]];
+      for (size_t q = 0; q < L.idx.size(); ++q) f(L.idx[q], buf[2 * q] * factor, buf[2 * q + 1] * factor);
     }
   }
   // The largest applied force density of a point at t [N/m^3]: the force loads' (springs, whose
@@ -90,20 +96,11 @@ struct SystemReads {
   // last evaluation.
   static double applied(const System& S, double t, std::vector<double>& buf, bool reactions = true) {
     double best = 0;
-    for (const auto& L : S.loads()) {
-      if (L.prescribed) {
-        if (!reactions) continue;
+    for (const auto& L : S.loads())
+      if (L.prescribed && reactions)
         for (size_t q = 0; q < L.idx.size(); ++q)
           best = std::max(best, std::hypot(L.reaction[2 * q], L.reaction[2 * q + 1]) / S.points().vol[L.idx[q]]);
-        continue;
-      }
-      if (L.load->stores_energy()) continue;
-      buf.resize(2 * L.idx.size());
-      double factor = 1;
-      if (!L.load->force_density(t, {L.idx, S.points(), S.u(), S.v()}, buf.data(), factor)) continue;
-      for (size_t q = 0; q < L.idx.size(); ++q)
-        best = std::max(best, std::hypot(buf[2 * q], buf[2 * q + 1]) * std::abs(factor));
-    }
+    for_each_force_density(S, t, buf, [&](uint32_t, double bx, double by) { best = std::max(best, std::hypot(bx, by)); });
     return best;
   }
 };
