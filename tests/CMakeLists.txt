@@ -109,6 +109,13 @@ add_test(NAME function_length
 add_test(NAME function_length_checker COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/check_function_length.py --self-test)
 set_tests_properties(function_length function_length_checker PROPERTIES LABELS structure)
 
+# The failure-rule study's dissipation measure (tools/failure_rules.py, docs/failure_rules.md):
+# the lattice count of bonds crossing a line against the continuum count 2 d^3 / (3 dx^4) and a
+# count by hand, the critical-energy line energy against docs/model.md sec. 2a's 0.82 and 0.92 G0,
+# and the window measure on a synthetic straight crack of known dissipation per unit area.
+add_test(NAME failure_rules_measure COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/failure_rules.py --self-test)
+set_tests_properties(failure_rules_measure PROPERTIES LABELS verification)
+
 # Output layout (docs/output.md). One short run of tests/data/small_plate.toml with every field;
 # then fields.xmf is checked against fields.h5 as ParaView's XDMF readers need it (Vector = 3
 # components, dimensions of the datasets, Node centring, Polyvertex topology, XY geometry from

@@ -92,6 +92,14 @@ REGISTRY = [
                          "references": ["arrival_experiment", "initiation_experiment"]},
     },
     {
+        "file": "failure_rules.toml",
+        "section": "Sec. 6.1-6.2 plates; Foster, Silling & Chen 2011 (energy rule)",
+        "paper": "Not in the paper, which breaks bonds by critical stretch only: the single- and double-crack "
+                 "plates under critical stretch and under critical energy (docs/failure_rules.md; "
+                 "tools/failure_rules.py OUT writes its table).",
+        "quick": ["discretization.dx=1.0e-3"],
+    },
+    {
         "file": "rousseau_single_power_law.toml",
         "section": "Sec. 5.2 (linear law, n = 1); power-law profiles of Rousseau & Tippur 2001",
         "paper": "Not in the paper: the single-crack plate with E, rho, K_IC ~ (y/W)^n for n = 0.5, 1, 2 "
