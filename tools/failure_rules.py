@@ -5,7 +5,8 @@ first history sample at which a tip has grown by one grid spacing dx), path and 
 dissipates per unit of crack growth over a window of its growth, against G0 along its path.
 
 Usage: tools/failure_rules.py OUT [--window LO HI]
-  OUT     the study's output folder (pdlab run experiments/failure_rules.toml -o OUT)
+  OUT     the study's output folder (pdlab run experiments/failure_rules.toml -o OUT), or one
+          run's folder (its snapshots must hold the G0 field: output.fields)
   LO HI   the window, as fractions of the final crack growth (default 0.25 0.75)
 
 The measure (docs/failure_rules.md): with A(t) the summed growth of every tip (history.csv
@@ -148,8 +149,12 @@ def fmt(v, scale=1.0, spec=".1f"):
 
 
 def table(out, lo, hi):
-    with open(os.path.join(out, "sweep.json")) as fh:
-        idx = json.load(fh)
+    """The table of a study's folder (sweep.json), or of one run's folder (summary.json)."""
+    if os.path.exists(os.path.join(out, "sweep.json")):
+        with open(os.path.join(out, "sweep.json")) as fh:
+            idx = json.load(fh)
+    else:
+        idx = {"variants": [{"variant": os.path.basename(os.path.normpath(out)), "dir": "."}]}
     lines = ["| variant | first break [us] | tip grows [us] | final length [mm] | tip [mm] | angle [deg] | max speed [m/s] | window [us] | mean speed in window [m/s] | "
              f"G_d, {lo:g}-{hi:g} of growth [J/m^2] | G0 along path [J/m^2] | G_d / G0 | one line of bonds / G0 | broken / crossing pairs (crossing per dx) |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
@@ -162,8 +167,8 @@ def table(out, lo, hi):
         win = f"{r['window'][0] * 1e6:.1f}-{r['window'][1] * 1e6:.1f}" if r["window"] else "-"
         lines.append(f"| {v['variant']} | {fmt(c['initiation_time'], 1e6, '.2f')} | {fmt(r['grows'], 1e6, '.0f')} | {fmt(c['length'], 1e3, '.2f')} | "
                      f"{tips} | {angles} | {fmt(c['max_speed'], 1, '.0f')} | {win} | {fmt(r.get('speed'), 1, '.0f')} | "
-                     f"{fmt(r.get('G_d'), 1, '.0f')} | "
-                     f"{fmt(r.get('G0_path'), 1, '.0f')} | {fmt(ratio, 1, '.2f')} | {fmt(r.get('line'), 1, '.2f')} | {fmt(r.get('band'), 1, '.2f')} ({fmt(r.get('n_line'), 1, '.0f')}) |")
+                     f"{fmt(r.get('G_d'), 1, '.4g')} | "
+                     f"{fmt(r.get('G0_path'), 1, '.4g')} | {fmt(ratio, 1, '.2f')} | {fmt(r.get('line'), 1, '.2f')} | {fmt(r.get('band'), 1, '.2f')} ({fmt(r.get('n_line'), 1, '.0f')}) |")
     return "\n".join(lines)
 
 
