@@ -111,7 +111,7 @@ set_tests_properties(function_length function_length_checker PROPERTIES LABELS s
 
 # The failure-rule study's dissipation measure (tools/failure_rules.py, docs/failure_rules.md):
 # the lattice count of bonds crossing a line against the continuum count 2 d^3 / (3 dx^4) and a
-# count by hand, the critical-energy line energy against docs/model.md sec. 2a's 0.82 and 0.92 G0,
+# count by hand, the line energies against docs/model.md sec. 2a (0.82 and 0.92 G0) and G0,
 # and the window measure on a synthetic straight crack of known dissipation per unit area.
 add_test(NAME failure_rules_measure COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/failure_rules.py --self-test)
 set_tests_properties(failure_rules_measure PROPERTIES LABELS verification)

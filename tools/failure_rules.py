@@ -1,8 +1,10 @@
 #!/usr/bin/python3
 """The failure-rule study's table (experiments/failure_rules.toml, docs/failure_rules.md): per
 variant, crack initiation (summary.json crack.initiation_time, the first bond break, and the
-first history sample at which a tip has grown by one grid spacing dx), path and speed from summary.json, and the energy a running crack
-dissipates per unit of crack growth over a window of its growth, against G0 along its path.
+first history sample at which a tip has grown by one grid spacing dx), path and speed from
+summary.json, and the energy a running crack dissipates per unit of crack growth over a window
+of its growth, against G0 along its path and against what one line of the lattice's bonds holds
+(lattice_line_energy).
 
 Usage: tools/failure_rules.py OUT [--window LO HI]
   OUT     the study's output folder (pdlab run experiments/failure_rules.toml -o OUT), or one
@@ -68,7 +70,8 @@ def at_level(t, a, level):
     return t[k - 1] + f * (t[k] - t[k - 1])
 
 
-KERNELS = {"conical": (lambda q: 1.0 - q, 1.0 / 20.0), "constant": (lambda q: 1.0, 1.0 / 4.0)}  # shape, M3 (docs/model.md sec. 2)
+# Kernel shape(q) and its moment M3 = int_0^1 shape(q) q^3 dq (docs/model.md sec. 2).
+KERNELS = {"conical": (lambda q: 1.0 - q, 1.0 / 20.0), "constant": (lambda q: 1.0, 1.0 / 4.0)}
 
 
 def lattice_line_energy(m, rule, kernel):
@@ -111,7 +114,9 @@ def g0_lookup(fields_path):
 
     with h5py.File(fields_path, "r") as f:
         xy = np.asarray(f["coordinates"])[:, :2]
-        g = next(f[k] for k in sorted(f) if k.startswith("snapshot_") and "G0" in f[k])
+        g = next((f[k] for k in sorted(f) if k.startswith("snapshot_") and "G0" in f[k]), None)
+        if g is None:
+            sys.exit(f"{fields_path}: no snapshot holds the G0 field (run with output.fields including \"G0\")")
         g0 = np.asarray(g["G0"])
     return lambda x, y: float(g0[np.argmin((xy[:, 0] - x) ** 2 + (xy[:, 1] - y) ** 2)])
 
@@ -123,6 +128,8 @@ def variant_row(d, lo, hi):
     col = lambda name: np.array([float(r[name]) if r[name] != "" else 0.0 for r in rows])  # noqa: E731
     tips = sorted({m.group(1) for name in rows[0] for m in [re.match(r"(crack\d+_tip\d+)_growth$", name)] if m})
     t = col("time")
+    if not tips:
+        sys.exit(f"{d}: history.csv has no crack tips (the experiment has no [[crack]])")
     with open(os.path.join(d, "config.resolved.toml"), "rb") as fh:  # the run's resolved configuration
         cfg = tomllib.load(fh)
     h, dx, m = cfg["geometry"]["thickness"], s["grid"]["dx"], round(s["horizon"] / s["grid"]["dx"])
@@ -155,9 +162,10 @@ def table(out, lo, hi):
             idx = json.load(fh)
     else:
         idx = {"variants": [{"variant": os.path.basename(os.path.normpath(out)), "dir": "."}]}
-    lines = ["| variant | first break [us] | tip grows [us] | final length [mm] | tip [mm] | angle [deg] | max speed [m/s] | window [us] | mean speed in window [m/s] | "
-             f"G_d, {lo:g}-{hi:g} of growth [J/m^2] | G0 along path [J/m^2] | G_d / G0 | one line of bonds / G0 | broken / crossing pairs (crossing per dx) |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    head = ["variant", "first break [us]", "tip grows [us]", "final length [mm]", "tip [mm]", "angle [deg]",
+            "max speed [m/s]", "window [us]", "mean speed in window [m/s]", f"G_d, {lo:g}-{hi:g} of growth [J/m^2]",
+            "G0 along path [J/m^2]", "G_d / G0", "one line of bonds / G0", "broken / crossing pairs (crossing per dx)"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for v in idx["variants"]:
         r = variant_row(os.path.join(out, v["dir"]), lo, hi)
         c = r["summary"]["crack"]
@@ -165,10 +173,12 @@ def table(out, lo, hi):
         angles = "; ".join(fmt(k["angle"]) for k in c["cracks"])
         ratio = r["G_d"] / r["G0_path"] if r.get("G_d") else None
         win = f"{r['window'][0] * 1e6:.1f}-{r['window'][1] * 1e6:.1f}" if r["window"] else "-"
-        lines.append(f"| {v['variant']} | {fmt(c['initiation_time'], 1e6, '.2f')} | {fmt(r['grows'], 1e6, '.0f')} | {fmt(c['length'], 1e3, '.2f')} | "
-                     f"{tips} | {angles} | {fmt(c['max_speed'], 1, '.0f')} | {win} | {fmt(r.get('speed'), 1, '.0f')} | "
-                     f"{fmt(r.get('G_d'), 1, '.4g')} | "
-                     f"{fmt(r.get('G0_path'), 1, '.4g')} | {fmt(ratio, 1, '.2f')} | {fmt(r.get('line'), 1, '.2f')} | {fmt(r.get('band'), 1, '.2f')} ({fmt(r.get('n_line'), 1, '.0f')}) |")
+        cells = [v["variant"], fmt(c["initiation_time"], 1e6, ".2f"), fmt(r["grows"], 1e6, ".0f"),
+                 fmt(c["length"], 1e3, ".2f"), tips, angles, fmt(c["max_speed"], 1, ".0f"), win,
+                 fmt(r.get("speed"), 1, ".0f"), fmt(r.get("G_d"), 1, ".4g"), fmt(r.get("G0_path"), 1, ".4g"),
+                 fmt(ratio, 1, ".2f"), fmt(r.get("line"), 1, ".2f"),
+                 f"{fmt(r.get('band'), 1, '.2f')} ({fmt(r.get('n_line'), 1, '.0f')})"]
+        lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
@@ -184,8 +194,8 @@ def self_test():
             failures.append(f"lattice count at m = {m}: {got:.3f} against the continuum {want:.3f}")
     # m = 4 by hand: offsets (a, b) with b >= 1 and |(a, b)| < 4.5, each b times: 68; |xi| < 4: 36.
     if lattice_crossing_pairs(4, False) != 68 or lattice_crossing_pairs(4, True) != 36:
-        failures.append(f"lattice count at m = 4: {lattice_crossing_pairs(4, False)}, {lattice_crossing_pairs(4, True)} "
-                        "against 68 and 36 counted by hand")
+        got = (lattice_crossing_pairs(4, False), lattice_crossing_pairs(4, True))
+        failures.append(f"lattice count at m = 4: {got} against 68 and 36 counted by hand")
     # The conical kernel's c = 0 bonds cannot store w_c: docs/model.md sec. 2a (and
     # tests/test_critical_energy.cpp) give 0.82 G0 at m = 4 and 0.92 G0 at m = 8; the constant
     # kernel holds G0 (within its lattice error).
@@ -195,6 +205,12 @@ def self_test():
             failures.append(f"critical-energy line energy at m = {m}: {got:.4f} G0 against {want} G0")
     if abs(lattice_line_energy(4, "critical_energy", "constant") - 1) > 0.02:
         failures.append("critical-energy line energy, constant kernel, m = 4: not G0 within 2%")
+    # Critical stretch: the bonds at s0 hold the continuum's G0 = h c0 s0^2 d^4 M3 as the grid
+    # refines (docs/model.md sec. 2); at m = 8 within 2% for both kernels.
+    for kernel in KERNELS:
+        got = lattice_line_energy(8, "critical_stretch", kernel)
+        if abs(got - 1) > 0.02:
+            failures.append(f"critical-stretch line energy, {kernel} kernel, m = 8: {got:.4f} G0, not G0 within 2%")
     # A straight crack that dissipates G per unit area while growing at a varying speed, with a
     # dissipation of 5 J before it started (elsewhere in the body, outside the window).
     G, h = 1234.0, 0.009
