@@ -39,9 +39,13 @@ struct Plate {
   long nW = 96, m = 4;
   double hw = 2.0, aw = 0.25, dx = 0.25e-3, E = 70e9, sigma = 10e6;
   // ADR's tolerance: the largest residual force density over the largest applied one (the
-  // traction's, on the top and bottom rows). 1e-4 stops short of the equilibrium here (J 17%
-  // low, measured); 1.5e-5 is within 0.01% of J at 1e-6 in double precision, and above the
-  // mixed-precision floor.
+  // traction's, on the top and bottom rows). Measured on the bond-based centre crack: 1e-4 stops
+  // short of the equilibrium (J 17% low); 3e-5 and 1.5e-5 give K within 0.02% of a double-
+  // precision solve to 1e-6; the default mixed precision's floor lies near 1.3e-5 here (at 1e-5
+  // ADR had not converged after 200000 iterations), so 3e-5 keeps a margin above it. The measure
+  // is not scale-free (a residual relative to the traction's density sigma / dx on one row): on
+  // the wider bond-based strip of a / W = 0.1, 3e-5 stopped after 5060 iterations with K 1.3%
+  // above the 1.5e-5 solve, so that case asks for 1.5e-5.
   double tolerance = 3e-5;
   std::string rhs = "rhs = \"bond_based\"";
   std::vector<double> radii;  // [m]
@@ -88,6 +92,8 @@ struct Plate {
     return base * (1.122 - 0.231 * x + 10.55 * x * x - 21.71 * x * x * x + 30.382 * x * x * x * x);
   }
 };
+
+const std::string kStateBased = "rhs = \"state_based\"\n[model.state_based]\nnu = 0.25\nplane = \"stress\"";
 
 struct Measured {
   std::vector<double> J, K;
@@ -142,7 +148,7 @@ TEST_CASE("stress intensity: centre crack 2a/W = 0.5, bond-based, K within 5% of
 // loaded plane body does not depend on Poisson's ratio, so nu = 0.25 checks the same number.
 TEST_CASE("stress intensity: centre crack 2a/W = 0.5, state-based plane stress, K within 5% of Feddersen") {
   Plate p;
-  p.rhs = "rhs = \"state_based\"\n[model.state_based]\nnu = 0.25\nplane = \"stress\"";
+  p.rhs = kStateBased;
   p.radii = {5e-3, 3e-3};
   check("centre crack, state-based", p);
 }
@@ -158,14 +164,28 @@ TEST_CASE("stress intensity: edge crack a/W = 0.3, bond-based, K within 5% of Ta
 
 // The short edge crack needs the widest strip: with a = 4 horizons (the disk must stay inside the
 // body, so the radius stays below a) a / W = 0.1 asks for W = 40 mm, H = 80 mm (51200 points,
-// about a minute on two cores): the test suite `slow`, skipped by default and run by the ctest
-// entry test_stress_intensity_slow (label slow). Probe radii 3.5 and 2.5 mm (q = 1 out to 1.75
+// about a minute on two cores bond-based, two state-based): the test suite `slow`, skipped by
+// default and run by the ctest entry test_stress_intensity_slow (label slow). Probe radii 3.5 and 2.5 mm (q = 1 out to 1.75
 // and 1.25 horizons).
 TEST_SUITE("slow") {
   TEST_CASE("stress intensity: edge crack a/W = 0.1, bond-based, K within 5% of Tada, Paris & Irwin" * doctest::skip()) {
     Plate p;
-    p.centre = false, p.nW = 160, p.aw = 0.1;
+    p.centre = false, p.nW = 160, p.aw = 0.1, p.tolerance = 1.5e-5;
     p.radii = {3.5e-3, 2.5e-3};
     check("edge crack a/W = 0.1, bond-based", p);
+  }
+  // The linear peridynamic solid (plane stress, nu = 0.25) on both strips: each iteration costs
+  // about twice the bond-based one's.
+  TEST_CASE("stress intensity: edge crack a/W = 0.3, state-based plane stress, K within 5% of Tada, Paris & Irwin" * doctest::skip()) {
+    Plate p;
+    p.centre = false, p.nW = 80, p.aw = 0.3, p.rhs = kStateBased;
+    p.radii = {5e-3, 3e-3};
+    check("edge crack a/W = 0.3, state-based", p);
+  }
+  TEST_CASE("stress intensity: edge crack a/W = 0.1, state-based plane stress, K within 5% of Tada, Paris & Irwin" * doctest::skip()) {
+    Plate p;
+    p.centre = false, p.nW = 160, p.aw = 0.1, p.rhs = kStateBased;
+    p.radii = {3.5e-3, 2.5e-3};
+    check("edge crack a/W = 0.1, state-based", p);
   }
 }
