@@ -42,10 +42,10 @@ struct Plate {
   // traction's, on the top and bottom rows). Measured on the bond-based centre crack: 1e-4 stops
   // short of the equilibrium (J 17% low); 3e-5 and 1.5e-5 give K within 0.02% of a double-
   // precision solve to 1e-6; the default mixed precision's floor lies near 1.3e-5 here (at 1e-5
-  // ADR had not converged after 200000 iterations), so 3e-5 keeps a margin above it. The measure
-  // is not scale-free (a residual relative to the traction's density sigma / dx on one row): on
-  // the wider bond-based strip of a / W = 0.1, 3e-5 stopped after 5060 iterations with K 1.3%
-  // above the 1.5e-5 solve, so that case asks for 1.5e-5.
+  // ADR had not converged after 200000 iterations), so 3e-5 keeps a margin above it. On the
+  // wider bond-based strip of a / W = 0.1 that did not hold: 3e-5 stopped after 5060 iterations
+  // with K 1.3% above the converged value (mixed 1.5e-5 after 19532 iterations: K / K_ref =
+  // 1.0213; double 1e-5 after 5137: 1.0224), so that case solves in double precision to 1e-5.
   double tolerance = 3e-5;
   std::string rhs = "rhs = \"bond_based\"";
   std::vector<double> radii;  // [m]
@@ -170,7 +170,8 @@ TEST_CASE("stress intensity: edge crack a/W = 0.3, bond-based, K within 5% of Ta
 TEST_SUITE("slow") {
   TEST_CASE("stress intensity: edge crack a/W = 0.1, bond-based, K within 5% of Tada, Paris & Irwin" * doctest::skip()) {
     Plate p;
-    p.centre = false, p.nW = 160, p.aw = 0.1, p.tolerance = 1.5e-5;
+    p.centre = false, p.nW = 160, p.aw = 0.1, p.tolerance = 1e-5;
+    p.rhs = "rhs = \"bond_based\"\n[model.bond_based]\nprecision = \"double\"";
     p.radii = {3.5e-3, 2.5e-3};
     check("edge crack a/W = 0.1, bond-based", p);
   }
