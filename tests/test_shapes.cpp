@@ -18,6 +18,7 @@
 #include "pdlab/shapes.hpp"
 #include "pdlab/simulation.hpp"
 #include "pdlab/system.hpp"
+#include "plane_pulse.hpp"
 #include "test_util.hpp"
 
 using namespace pdlab;
@@ -146,24 +147,7 @@ static double plane_wave_speed(const std::string& geometry) {
   const double plateau = sigma / (rho * c);
   const double t_end = 1.3 * depth[1] / c;
   REQUIRE(t_end < 0.9 * std::min(2 * 0.050 - depth[1], 0.080 - 0.010 - 0.020 * depth[1] / 0.050) / c);
-  const auto mean_vy = [&](int r) {
-    double s = 0;
-    for (uint32_t i : probe[r]) s += sys.v()[2 * i + 1];
-    return s / static_cast<double>(probe[r].size());
-  };
-  double arrival[2] = {-1, -1}, prev_t = 0, prev_v[2] = {0, 0};
-  sys.set_after_step([&](long, double t, const double*, const double*) {
-    for (int r = 0; r < 2; ++r) {
-      const double v = mean_vy(r);
-      if (arrival[r] < 0 && v >= 0.5 * plateau) arrival[r] = prev_t + (t - prev_t) * (0.5 * plateau - prev_v[r]) / (v - prev_v[r]);
-      prev_v[r] = v;
-    }
-    prev_t = t;
-  });
-  const auto* info = Registry<Integrator>::instance().find("velocity_verlet");
-  auto vv = info->make(default_params(info->params));
-  vv->init(sys, 0.0, 0.5 * sys.stable_dt());
-  vv->advance_to(t_end);
+  const auto arrival = half_plateau_arrivals(sys, probe, plateau, t_end);
   REQUIRE(arrival[0] > 0);
   REQUIRE(arrival[1] > 0);
   return (depth[1] - depth[0]) / (arrival[1] - arrival[0]);

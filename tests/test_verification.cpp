@@ -34,6 +34,7 @@
 #include "pdlab/neighbors.hpp"
 #include "pdlab/plugins.hpp"
 #include "pdlab/system.hpp"
+#include "plane_pulse.hpp"
 #include "test_util.hpp"
 
 using namespace pdlab;
@@ -271,24 +272,7 @@ static double plane_wave_speed_ratio(double dx, long m) {
   const double t_end = 1.3 * depth[1] / c;
   REQUIRE(t_end < 0.9 * t_other);
 
-  auto mean_vy = [&](int r) {
-    double s = 0;
-    for (uint32_t i : probe[r]) s += sys.v()[2 * i + 1];
-    return s / static_cast<double>(probe[r].size());
-  };
-  double arrival[2] = {-1, -1}, prev_t = 0, prev_v[2] = {0, 0};
-  sys.set_after_step([&](long, double t, const double*, const double*) {
-    for (int r = 0; r < 2; ++r) {
-      const double v = mean_vy(r);
-      if (arrival[r] < 0 && v >= 0.5 * plateau)
-        arrival[r] = prev_t + (t - prev_t) * (0.5 * plateau - prev_v[r]) / (v - prev_v[r]);
-      prev_v[r] = v;
-    }
-    prev_t = t;
-  });
-  auto vv = make_verlet();
-  vv->init(sys, 0.0, 0.5 * sys.stable_dt());
-  vv->advance_to(t_end);
+  const auto arrival = test::half_plateau_arrivals(sys, probe, plateau, t_end);
   REQUIRE(arrival[0] > 0);
   REQUIRE(arrival[1] > 0);
   const double speed = (depth[1] - depth[0]) / (arrival[1] - arrival[0]);
@@ -296,7 +280,7 @@ static double plane_wave_speed_ratio(double dx, long m) {
                       "y = {:.2f} mm; speed {:.1f} m/s vs sqrt(9E/(8 rho)) = {:.1f} m/s, error {:+.2f}%; "
                       "v/(sigma/(rho c)) at the first row at the end: {:.3f}",
                       dx * 1e3, m, arrival[0] * 1e6, depth[0] * 1e3, arrival[1] * 1e6, depth[1] * 1e3, speed, c,
-                      100 * (speed / c - 1), mean_vy(0) / plateau));
+                      100 * (speed / c - 1), test::mean_vy(sys, probe[0]) / plateau));
   return speed / c;
 }
 
