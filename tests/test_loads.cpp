@@ -67,6 +67,16 @@ Balance run_balance(const std::string& text) {
   return b;
 }
 
+// The one-line error a plate with these [[load]] tables gives at set-up; "" where it sets up.
+std::string error_of(const std::string& loads) {
+  try {
+    System S(load_experiment_text(plate(loads), "bad.toml"));
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
 }  // namespace
 
 TEST_CASE("loads: kinetic + strain energy stays within 1% of work + initial energy, for every load kind") {
@@ -218,14 +228,6 @@ TEST_CASE("loads: the Kalthoff-Winkler edge impact (a prescribed velocity) runs 
 
 TEST_CASE("loads: bad load tables are one-line errors naming the key") {
   register_builtin_plugins();
-  const auto error_of = [](const std::string& loads) -> std::string {
-    try {
-      System S(load_experiment_text(plate(loads), "bad.toml"));
-    } catch (const InputError& e) {
-      return e.what();
-    }
-    return "";
-  };
   CHECK(test::contains(error_of("[[load]]\nkind = \"fixd\"\nbox = [[0.0, 0.0], [0.02, 0.001]]\n"), "did you mean \"fixed\""));
   CHECK(test::contains(error_of("[[load]]\nkind = \"fixed\"\nbox = [[0.0, 0.0], [0.02, 0.001]]\ncomponents = [\"z\"]\n"),
                        "load[0].components"));
@@ -375,14 +377,6 @@ TEST_CASE("loads: a spring enters the stable step (dt = sqrt(2 rho / (sum_j C_ij
 
 TEST_CASE("loads: bad pressure_profile and spring tables are one-line errors naming the key") {
   register_builtin_plugins();
-  const auto error_of = [](const std::string& loads) -> std::string {
-    try {
-      System S(load_experiment_text(plate(loads), "bad.toml"));
-    } catch (const InputError& e) {
-      return e.what();
-    }
-    return "";
-  };
   const std::string pp = "[[load]]\nkind = \"pressure_profile\"\nedge = \"top\"\n";
   CHECK(test::contains(error_of(pp + "profile = [[0.002, 1.0]]\n"), "load[0].profile"));
   CHECK(test::contains(error_of(pp + "profile = [[0.004, 1.0], [0.002, 1.0]]\n"), "strictly increasing"));
