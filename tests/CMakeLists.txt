@@ -152,11 +152,17 @@ set_tests_properties(xdmf_layout xdmf_paraview output_doc_example PROPERTIES FIX
 if(PDLAB_MPI AND MPIEXEC_EXECUTABLE AND NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
   add_executable(mpi_broken_flags mpi/broken_flags.cpp)
   target_link_libraries(mpi_broken_flags PRIVATE pdlab_core)
-  add_test(NAME test_mpi
-           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/mpi/identity.py $<TARGET_FILE:pdlab>
-                   $<TARGET_FILE:mpi_broken_flags> ${MPIEXEC_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/data/mpi_plate.toml
-                   ${CMAKE_CURRENT_BINARY_DIR}/mpi_identity)
-  set_tests_properties(test_mpi PROPERTIES LABELS mpi TIMEOUT 300 ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
+  # One run of mpi/identity.py: the experiment tests/data/TOML under mpirun on several rank counts
+  # against the plain run, in the build folder FOLDER; further arguments (--ranks, key=value) go
+  # to the script.
+  function(pdlab_mpi_identity name toml folder)
+    add_test(NAME ${name}
+             COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/mpi/identity.py $<TARGET_FILE:pdlab>
+                     $<TARGET_FILE:mpi_broken_flags> ${MPIEXEC_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/data/${toml}
+                     ${CMAKE_CURRENT_BINARY_DIR}/${folder} ${ARGN})
+    set_tests_properties(${name} PROPERTIES LABELS mpi TIMEOUT 300 ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
+  endfunction()
+  pdlab_mpi_identity(test_mpi mpi_plate.toml mpi_identity)
   # ARKODE over ranks (SUNDIALS' parallel vector): a fixed-step and an adaptive Runge-Kutta run on
   # 2 and 3 ranks, bit for bit the plain run; the adaptive one's steps come from the error test's
   # norm, which is summed across the ranks in one process's order.
@@ -166,26 +172,15 @@ if(PDLAB_MPI AND MPIEXEC_EXECUTABLE AND NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
     else()
       set(arkode_sets time.arkode.adaptive=false)
     endif()
-    add_test(NAME test_mpi_arkode_${mode}
-             COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/mpi/identity.py $<TARGET_FILE:pdlab>
-                     $<TARGET_FILE:mpi_broken_flags> ${MPIEXEC_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/data/mpi_plate.toml
-                     ${CMAKE_CURRENT_BINARY_DIR}/mpi_arkode_${mode} --ranks 2,3
-                     time.integrator=arkode time.arkode.method=ARKODE_BOGACKI_SHAMPINE_4_2_3 ${arkode_sets})
-    set_tests_properties(test_mpi_arkode_${mode} PROPERTIES LABELS mpi TIMEOUT 300 ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
+    pdlab_mpi_identity(test_mpi_arkode_${mode} mpi_plate.toml mpi_arkode_${mode} --ranks 2,3
+                       time.integrator=arkode time.arkode.method=ARKODE_BOGACKI_SHAMPINE_4_2_3 ${arkode_sets})
   endforeach()
   # A shaped body over ranks (a hole, an added polygon, cut volumes, a region traction): strips
   # of its lattice rows balanced by bonds, bit for bit the plain run.
-  add_test(NAME test_mpi_shapes
-           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/mpi/identity.py $<TARGET_FILE:pdlab>
-                   $<TARGET_FILE:mpi_broken_flags> ${MPIEXEC_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/data/mpi_shape.toml
-                   ${CMAKE_CURRENT_BINARY_DIR}/mpi_shapes)
-  set_tests_properties(test_mpi_shapes PROPERTIES LABELS mpi TIMEOUT 300 ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
+  pdlab_mpi_identity(test_mpi_shapes mpi_shape.toml mpi_shapes)
   # The state-based model over ranks: its ghosts' 1/m, tau, X and Z come from their owners.
-  add_test(NAME test_mpi_state_based
-           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/mpi/identity.py $<TARGET_FILE:pdlab>
-                   $<TARGET_FILE:mpi_broken_flags> ${MPIEXEC_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/data/mpi_plate.toml
-                   ${CMAKE_CURRENT_BINARY_DIR}/mpi_state_based --ranks 2,3 model.rhs=state_based model.state_based.nu=0.25)
-  set_tests_properties(test_mpi_state_based PROPERTIES LABELS mpi TIMEOUT 300 ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
+  pdlab_mpi_identity(test_mpi_state_based mpi_plate.toml mpi_state_based --ranks 2,3 model.rhs=state_based
+                     model.state_based.nu=0.25)
   # An observer from a plugin library (the walkthrough momentum observer) over 2 and 3 ranks: its
   # sums over the points, through RunContext::ranks, bit for bit the plain run's.
   add_test(NAME test_mpi_observer
@@ -195,11 +190,7 @@ if(PDLAB_MPI AND MPIEXEC_EXECUTABLE AND NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
   set_tests_properties(test_mpi_observer PROPERTIES LABELS mpi TIMEOUT 300 ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
   # Loads that vary per point (pressure_profile, spring) over 2 and 3 ranks: each rank's points'
   # forces, the springs' energy and the loads' power summed over the ranks, bit for bit.
-  add_test(NAME test_mpi_loads
-           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/mpi/identity.py $<TARGET_FILE:pdlab>
-                   $<TARGET_FILE:mpi_broken_flags> ${MPIEXEC_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/data/mpi_loads.toml
-                   ${CMAKE_CURRENT_BINARY_DIR}/mpi_loads --ranks 2,3)
-  set_tests_properties(test_mpi_loads PROPERTIES LABELS mpi TIMEOUT 300 ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
+  pdlab_mpi_identity(test_mpi_loads mpi_loads.toml mpi_loads --ranks 2,3)
   # A study file under mpirun -np 2, 4, 5: whole variants on groups of ranks, each variant's
   # results and the index those of the plain one-process study. One variant steps with the
   # walkthrough plugin's symplectic Euler, an integrator that does not run decomposed.
