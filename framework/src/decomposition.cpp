@@ -7,6 +7,8 @@
 
 #include <fmt/core.h>
 
+#include "pdlab/comm.hpp"
+
 namespace pdlab {
 
 size_t anchor_point(const Points& P) {
@@ -100,6 +102,14 @@ Points held_points(const Points& G, const Decomposition& d) {
   take(G.x, P.x), take(G.y, P.y), take(G.vol, P.vol), take(G.rho, P.rho), take(G.E, P.E), take(G.G0, P.G0);
   P.anchor = d.anchor_local;
   return P;
+}
+
+void exchange_ghosts(const Decomposition& d, double* data, size_t comps) {
+  static thread_local std::vector<comm::Transfer> sends, receives;  // no allocation per evaluation
+  sends.clear(), receives.clear();
+  for (const auto& s : d.sends) sends.push_back({s.peer, data + comps * s.begin, comps * s.count});
+  for (const auto& r : d.receives) receives.push_back({r.peer, data + comps * r.begin, comps * r.count});
+  comm::exchange(sends, receives);
 }
 
 }  // namespace pdlab

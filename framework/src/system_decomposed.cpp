@@ -88,12 +88,7 @@ void System::map_loads_to_local() {
 
 void System::exchange_points(double* data, size_t comps) {
   const auto t0 = std::chrono::steady_clock::now();
-  const Decomposition& d = *disc_.decomp_;
-  static thread_local std::vector<comm::Transfer> sends, receives;
-  sends.clear(), receives.clear();
-  for (const auto& s : d.sends) sends.push_back({s.peer, data + comps * s.begin, comps * s.count});
-  for (const auto& r : d.receives) receives.push_back({r.peer, data + comps * r.begin, comps * r.count});
-  comm::exchange(sends, receives);
+  exchange_ghosts(*disc_.decomp_, data, comps);
   counters_.halo_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 

@@ -88,4 +88,8 @@ size_t anchor_point(const Points& P);
 // with their coordinates and material, and Points::anchor set.
 Points held_points(const Points& grid, const Decomposition& d);
 
+// The ghosts' values of a per-point array of the held points (data[comps i + c]) from their
+// owners, all ranks at once (comm::exchange over d's sends and receives).
+void exchange_ghosts(const Decomposition& d, double* data, size_t comps);
+
 }  // namespace pdlab

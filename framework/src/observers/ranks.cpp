@@ -46,12 +46,8 @@ std::optional<size_t> Ranks::owned_index(size_t grid_index) const {
 
 const double* Ranks::with_ghosts(const double* field, size_t comps, std::vector<double>& buf) const {
   if (!sys_.decomposed()) return field;
-  const Decomposition& d = *sys_.decomposition();
   buf.assign(field, field + comps * sys_.n());
-  std::vector<comm::Transfer> sends, receives;
-  for (const auto& s : d.sends) sends.push_back({s.peer, buf.data() + comps * s.begin, comps * s.count});
-  for (const auto& r : d.receives) receives.push_back({r.peer, buf.data() + comps * r.begin, comps * r.count});
-  comm::exchange(sends, receives);
+  exchange_ghosts(*sys_.decomposition(), buf.data(), comps);
   return buf.data();
 }
 
