@@ -100,6 +100,8 @@ Points held_points(const Points& G, const Decomposition& d) {
     for (size_t i = 0; i < P.n; ++i) to[i] = from[d.global_of(i)];
   };
   take(G.x, P.x), take(G.y, P.y), take(G.vol, P.vol), take(G.rho, P.rho), take(G.E, P.E), take(G.G0, P.G0);
+  P.on_lattice = G.on_lattice;
+  if (!G.h.empty()) take(G.h, P.h);
   P.anchor = d.anchor_local;
   return P;
 }

@@ -27,6 +27,16 @@ struct Points {
   // the whole plate's point nearest its centroid. Set where these points are one rank's part of
   // a decomposed plate (decomposition.hpp); SIZE_MAX: the model finds it among these points.
   size_t anchor = SIZE_MAX;
+  // Whether the points lie on one lattice (the grid rule above; shapes.hpp). A point set that
+  // does not (a mesh's element centroids, a point file: point_source.hpp) has on_lattice = false,
+  // nx = ny = 0, no lattice map, dx the mean spacing sqrt(area / n) (a length scale only), x0, y0
+  // the corner of the box its cells span, and its spacing per point in h; col, row and at must not
+  // be called on it.
+  bool on_lattice = true;
+  // Per point: the side of the square of its area, sqrt(vol / thickness) [m]; empty on a lattice,
+  // where every point's is dx.
+  std::vector<double> h;
+  double spacing(size_t k) const { return h.empty() ? dx : h[k]; }
   size_t index(int i, int j) const { return static_cast<size_t>(j) * nx + i; }
   // The lattice: its corner [m], and for a body that is not the full nx x ny grid the point at
   // each cell j nx + i (-1: none) and the cell of each point. Both empty on the full grid, where
@@ -34,7 +44,7 @@ struct Points {
   double x0 = 0, y0 = 0;
   std::vector<int32_t> lattice;
   std::vector<uint32_t> cell;
-  bool full_grid() const { return lattice.empty(); }
+  bool full_grid() const { return on_lattice && lattice.empty(); }
   int col(size_t k) const { return static_cast<int>((cell.empty() ? k : cell[k]) % static_cast<size_t>(nx)); }
   int row(size_t k) const { return static_cast<int>((cell.empty() ? k : cell[k]) / static_cast<size_t>(nx)); }
   // The point at lattice cell (i, j), -1 where there is none (or (i, j) lies off the lattice).
