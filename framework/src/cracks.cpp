@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "pdlab/cloud_geometry.hpp"
+
 namespace pdlab {
 
 namespace {
@@ -15,9 +17,21 @@ double segment_distance(double px, double py, const Point2& a, const Point2& b) 
   return std::hypot(a[0] + t * vx - px, a[1] + t * vy - py);
 }
 
-// Calls f(k) for the lattice neighbours of point i that are points (8-neighbourhood).
+// The near points of a point set on no lattice: `given`, else built into `own`; nullptr on a lattice.
+const NearPoints* near_of(const Points& P, const NearPoints* given, std::optional<NearPoints>& own) {
+  if (P.on_lattice || given) return given;
+  own = near_points(P);
+  return &*own;
+}
+
+// Calls f(k) for the lattice neighbours of point i that are points (8-neighbourhood); on no
+// lattice, for its near points (cloud_geometry.hpp).
 template <class F>
-void for_neighbours(const Points& P, size_t i, F&& f) {
+void for_neighbours(const Points& P, const NearPoints* near, size_t i, F&& f) {
+  if (!P.on_lattice) {
+    near->each(i, f);
+    return;
+  }
   const int ii = P.col(i), jj = P.row(i);
   for (int dj = -1; dj <= 1; ++dj)
     for (int di = -1; di <= 1; ++di) {
@@ -33,13 +47,14 @@ double dist(const Points& P, size_t i, const Point2& e) { return std::hypot(P.x[
 // spacing along the growth direction) and not nearer the crack's other tip.
 bool on_tip_side(const Points& P, size_t i, const Point2& end, const Point2& dir, const std::optional<Point2>& other) {
   const double ax = (P.x[i] - end[0]) * dir[0] + (P.y[i] - end[1]) * dir[1];
-  if (ax < -0.5 * P.dx) return false;
+  if (ax < -0.5 * P.spacing(i)) return false;
   return !other || dist(P, i, end) <= dist(P, i, *other);
 }
 
 }  // namespace
 
 bool on_body_edge(const Points& P, const Point2& e) {
+  if (!P.on_lattice) return on_cloud_edge(P, PointIndex(P), e[0], e[1]);
   if (P.full_grid()) {
     const double L = P.nx * P.dx, W = P.ny * P.dx;
     return std::min({e[0], L - e[0], e[1], W - e[1]}) <= 0.5 * P.dx;
@@ -54,15 +69,17 @@ bool on_body_edge(const Points& P, const Point2& e) {
 }
 
 std::vector<uint8_t> crack_region(const Points& P, const std::vector<double>& D, double level, const Point2& from,
-                                  const Point2& to) {
+                                  const Point2& to, const NearPoints* given) {
+  std::optional<NearPoints> own;
+  const NearPoints* near = near_of(P, given, own);
   std::vector<uint8_t> region(P.n, 0);
   std::vector<size_t> stack;
   for (size_t i = 0; i < P.n; ++i)
-    if (D[i] >= level && segment_distance(P.x[i], P.y[i], from, to) <= P.dx) region[i] = 1, stack.push_back(i);
+    if (D[i] >= level && segment_distance(P.x[i], P.y[i], from, to) <= P.spacing(i)) region[i] = 1, stack.push_back(i);
   while (!stack.empty()) {
     const size_t i = stack.back();
     stack.pop_back();
-    for_neighbours(P, i, [&](size_t k) {
+    for_neighbours(P, near, i, [&](size_t k) {
       if (!region[k] && D[k] >= level) region[k] = 1, stack.push_back(k);
     });
   }
@@ -71,7 +88,7 @@ std::vector<uint8_t> crack_region(const Points& P, const std::vector<double>& D,
 
 std::optional<DamageFront> damage_front(const Points& P, const std::vector<double>& D, double level,
                                         const std::vector<uint8_t>& region, const Point2& end, const Point2& dir,
-                                        const std::optional<Point2>& other, double horizon) {
+                                        const std::optional<Point2>& other, double horizon, const NearPoints* given) {
   // Signed distance from the tip end: negative behind it (along -dir).
   const auto signed_dist = [&](double x, double y) {
     const double d = std::hypot(x - end[0], y - end[1]);
@@ -82,19 +99,21 @@ std::optional<DamageFront> damage_front(const Points& P, const std::vector<doubl
   for (size_t i = 0; i < P.n; ++i) {
     if (!region[i] || (other && dist(P, i, end) > dist(P, i, *other))) continue;
     const double ax = (P.x[i] - end[0]) * dir[0] + (P.y[i] - end[1]) * dir[1];
-    if (ax < -(horizon + P.dx)) continue;  // the pre-crack's band further back belongs to no front
+    if (ax < -(horizon + P.spacing(i))) continue;  // the pre-crack's band further back belongs to no front
     const double s = signed_dist(P.x[i], P.y[i]);
     if (s > best) best = s, p = i;
   }
   if (!p) return std::nullopt;
   const size_t i = *p;
+  std::optional<NearPoints> own;
+  const NearPoints* near = near_of(P, given, own);
   // The ray from the tip end through p (the growth direction where p is not ahead of the end).
   Point2 ray = dir;
   if (best > 1e-12 * P.dx) ray = {(P.x[i] - end[0]) / best, (P.y[i] - end[1]) / best};
   // q: the neighbour below the level whose direction from p is closest to the ray's.
   double along = 0;
   std::optional<size_t> q;
-  for_neighbours(P, i, [&](size_t k) {
+  for_neighbours(P, near, i, [&](size_t k) {
     const double ex = P.x[k] - P.x[i], ey = P.y[k] - P.y[i];
     const double a = (ex * ray[0] + ey * ray[1]) / std::hypot(ex, ey);
     if (D[k] < level && a > along) along = a, q = k;
@@ -109,7 +128,10 @@ std::optional<DamageFront> damage_front(const Points& P, const std::vector<doubl
 }
 
 std::optional<Point2> branch_point(const Points& P, const std::vector<uint8_t>& region, const Point2& end,
-                                   const Point2& dir, const std::optional<Point2>& other, double horizon) {
+                                   const Point2& dir, const std::optional<Point2>& other, double horizon,
+                                   const NearPoints* given) {
+  std::optional<NearPoints> own;
+  const NearPoints* near = near_of(P, given, own);
   const double bin = std::max(2 * P.dx, horizon);
   std::vector<int> bin_of(P.n, -1);
   int nbins = 0;
@@ -130,7 +152,7 @@ std::optional<Point2> branch_point(const Points& P, const std::vector<uint8_t>& 
       const size_t k = stack.back();
       stack.pop_back();
       sx += P.x[k], sy += P.y[k], m += 1;
-      for_neighbours(P, k, [&](size_t q) {
+      for_neighbours(P, near, k, [&](size_t q) {
         if (!seen[q] && bin_of[q] == bin_of[i]) seen[q] = 1, stack.push_back(q);
       });
     }

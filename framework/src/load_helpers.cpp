@@ -2,6 +2,7 @@
 #include "pdlab/load_helpers.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 #include <fmt/core.h>
 
@@ -58,7 +59,43 @@ std::vector<uint32_t> points_in_box(const Points& P, const Box& b) {
   return idx;
 }
 
+namespace {
+
+// On no lattice: the points within half their spacing of the body's outer extent across their
+// own stretch of the edge (docs/experiment-format.md, "edge"): along s (x for top and bottom, y
+// for left and right) and outward n (y, -y, x, -x for top, bottom, right, left), point i is in
+// the layer where n_i + h_i/2 >= max(n_k + h_k/2 over the points k with |s_k - s_i| <= h_k/2) - h_i/2.
+std::vector<uint32_t> cloud_points_on_edge(const Points& P, const std::string& edge, double a, double b) {
+  const bool horiz = edge == "top" || edge == "bottom";
+  const double sign = edge == "top" || edge == "right" ? 1.0 : -1.0;
+  const std::vector<double>& S = horiz ? P.x : P.y;
+  const std::vector<double>& N = horiz ? P.y : P.x;
+  std::vector<uint32_t> by_s(P.n);
+  double hmax = 0, lo = INFINITY, hi = -INFINITY;
+  for (size_t k = 0; k < P.n; ++k) {
+    by_s[k] = static_cast<uint32_t>(k), hmax = std::max(hmax, P.spacing(k));
+    lo = std::min({lo, P.x[k], P.y[k]}), hi = std::max({hi, P.x[k], P.y[k]});
+  }
+  const double tol = 1e-9 * (hi - lo + hmax);
+  std::sort(by_s.begin(), by_s.end(), [&](uint32_t p, uint32_t q) { return S[p] < S[q]; });
+  std::vector<uint32_t> idx;
+  for (size_t i = 0; i < P.n; ++i) {
+    const auto first = std::lower_bound(by_s.begin(), by_s.end(), S[i] - 0.5 * hmax, [&](uint32_t k, double v) { return S[k] < v; });
+    double outer = -INFINITY;
+    for (auto it = first; it != by_s.end() && S[*it] <= S[i] + 0.5 * hmax; ++it)
+      if (std::abs(S[*it] - S[i]) <= 0.5 * P.spacing(*it)) outer = std::max(outer, sign * N[*it] + 0.5 * P.spacing(*it));
+    const double h = P.spacing(i);
+    if (sign * N[i] + 0.5 * h < outer - 0.5 * h - tol) continue;
+    const double along = S[i] - (horiz ? P.x0 : P.y0);  // from the edge's low end
+    if (along >= a - tol && along <= b + tol) idx.push_back(static_cast<uint32_t>(i));
+  }
+  return idx;
+}
+
+}  // namespace
+
 std::vector<uint32_t> points_on_edge(const Points& P, const std::string& edge, double a, double b) {
+  if (!P.on_lattice) return cloud_points_on_edge(P, edge, a, b);
   const double tol = 1e-9 * std::max(P.nx * P.dx, P.ny * P.dx);
   const bool horiz = edge == "top" || edge == "bottom";
   // The outermost point of each lattice column (top, bottom) or row (left, right): on the full

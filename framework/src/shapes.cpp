@@ -3,10 +3,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 
 #include <fmt/core.h>
 
+#include "pdlab/cloud_geometry.hpp"
 #include "pdlab/error.hpp"
 
 namespace pdlab {
@@ -135,6 +137,8 @@ void build_lattice(const ExperimentConfig& cfg, Points& P) {
 }
 
 size_t count_pieces(const Points& P) {
+  std::optional<NearPoints> near;
+  if (!P.on_lattice) near = near_points(P);
   std::vector<uint8_t> seen(P.n, 0);
   std::vector<size_t> stack;
   size_t pieces = 0;
@@ -145,6 +149,12 @@ size_t count_pieces(const Points& P) {
     while (!stack.empty()) {
       const size_t k = stack.back();
       stack.pop_back();
+      if (near) {
+        near->each(k, [&](size_t q) {
+          if (!seen[q]) seen[q] = 1, stack.push_back(q);
+        });
+        continue;
+      }
       const int i = P.col(k), j = P.row(k);
       for (int b = j - 1; b <= j + 1; ++b)
         for (int a = i - 1; a <= i + 1; ++a) {
@@ -174,6 +184,12 @@ const Shape& Regions::get(const std::string& name) const {
 
 std::vector<uint32_t> boundary_points_in(const Points& P, const Shape& region) {
   std::vector<uint32_t> idx;
+  if (!P.on_lattice) {
+    const std::vector<uint8_t> edge = boundary_flags(P, near_points(P));
+    for (size_t k = 0; k < P.n; ++k)
+      if (edge[k] && region.contains(P.x[k], P.y[k])) idx.push_back(static_cast<uint32_t>(k));
+    return idx;
+  }
   for (size_t k = 0; k < P.n; ++k) {
     if (!region.contains(P.x[k], P.y[k])) continue;
     const int i = P.col(k), j = P.row(k);

@@ -4,7 +4,10 @@
 // positive p pushes into the body, along the edge's inward normal. Each point of the edge's outer
 // layer carries the pressure integrated over its cell's stretch of the edge, [s - dx/2, s + dx/2],
 // times the thickness, as a body force density; so the total force is exactly the profile's
-// integral over the edge x thickness, whatever the profile's points. Times the history's factor;
+// integral over the edge x thickness, whatever the profile's points. On a point set on no lattice
+// (whose layer's cells differ and may overlap along the edge) a point's stretch runs from halfway
+// to the layer's previous point along the edge to halfway to its next, the first and last reaching
+// half their own spacing beyond: the stretches tile the layer's span. Times the history's factor;
 // its work is counted as a traction's is (force x v).
 #include <algorithm>
 #include <cmath>
@@ -21,6 +24,28 @@ namespace {
 
 using Profile = std::vector<std::array<double, 2>>;
 constexpr double kAll = std::numeric_limits<double>::infinity();  // the whole edge
+
+// A layer point's stretch of the edge [lo, hi] on no lattice, found by its reference position.
+struct Stretch {
+  double x = 0, y = 0, lo = 0, hi = 0;
+  bool operator<(const Stretch& o) const { return x < o.x || (x == o.x && y < o.y); }
+};
+
+// The stretches of the layer's points (sorted by position, for the look-up).
+std::vector<Stretch> stretches(const Points& P, const std::vector<uint32_t>& idx, bool horiz) {
+  std::vector<uint32_t> order = idx;
+  const auto s = [&](uint32_t i) { return horiz ? P.x[i] : P.y[i]; };
+  std::sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return s(a) < s(b) || (s(a) == s(b) && a < b); });
+  std::vector<Stretch> out;
+  for (size_t k = 0; k < order.size(); ++k) {
+    const uint32_t i = order[k];
+    const double lo = k == 0 ? s(i) - 0.5 * P.spacing(i) : 0.5 * (s(order[k - 1]) + s(i));
+    const double hi = k + 1 == order.size() ? s(i) + 0.5 * P.spacing(i) : 0.5 * (s(i) + s(order[k + 1]));
+    out.push_back({P.x[i], P.y[i], lo, hi});
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
 
 // The integral of the piecewise-linear profile over [a, b] (zero outside its range) [Pa m].
 double profile_integral(const Profile& P, double a, double b) {
@@ -47,6 +72,7 @@ public:
   std::vector<uint32_t> select(const SetupContext& c) override {
     std::vector<uint32_t> idx = points_on_edge(c.points, edge_, -kAll, kAll);
     if (idx.empty()) no_points_selected(c, "edge", fmt::format("no outer layer on the {} edge", edge_));
+    if (!c.points.on_lattice) stretches_ = stretches(c.points, idx, edge_ == "top" || edge_ == "bottom");
     return idx;
   }
 
@@ -56,7 +82,12 @@ public:
     for (size_t q = 0; q < p.idx.size(); ++q) {
       const uint32_t i = p.idx[q];
       const double s = horiz ? p.points.x[i] : p.points.y[i];
-      const double b = profile_integral(profile_, s - half, s + half) * p.points.thickness / p.points.vol[i];
+      double lo = s - half, hi = s + half;
+      if (!stretches_.empty()) {
+        const auto it = std::lower_bound(stretches_.begin(), stretches_.end(), Stretch{p.points.x[i], p.points.y[i]});
+        if (it != stretches_.end() && it->x == p.points.x[i] && it->y == p.points.y[i]) lo = it->lo, hi = it->hi;
+      }
+      const double b = profile_integral(profile_, lo, hi) * p.points.thickness / p.points.vol[i];
       force[2 * q] = b * normal_[0], force[2 * q + 1] = b * normal_[1];
     }
     factor = history_.factor(t);
@@ -68,6 +99,7 @@ private:
   Profile profile_;
   History history_;
   std::array<double, 2> normal_{};
+  std::vector<Stretch> stretches_;  // on no lattice: each layer point's stretch
 };
 
 void check(const ParamValues& p, const ExperimentConfig& c, Section& s) {

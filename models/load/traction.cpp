@@ -1,8 +1,11 @@
 // Traction on an edge segment [Pa] (the paper's impact stress, Sec. 5.1): a force per unit length
-// of edge and unit thickness, traction x (b - a) x h in total, shared equally by the outer layer
-// of points of the edge with their position along it in span = [a, b], as a body force density
-// on each, times the history's factor. Given region = "name" instead of an edge: the body's
-// boundary points in the region, traction x (boundary length inside it) x h in total.
+// of edge and unit thickness, traction x (b - a) x h in total, shared by the outer layer of points
+// of the edge with their position along it in span = [a, b] as one body force density on them
+// all (shares in proportion to the points' volumes, equal on equal cells), times the history's
+// factor. Given region = "name" instead of an edge: the body's boundary points in the region,
+// traction x (boundary length inside it) x h in total.
+#include <algorithm>
+
 #include <fmt/core.h>
 
 #include "pdlab/error.hpp"
@@ -30,7 +33,14 @@ public:
     if (idx.empty())
       no_points_selected(c, c.spec.lines.count("span") ? "span" : "edge",
                          fmt::format("no cell centre of the {} edge lies in [{}, {}] m", edge_, a, b));
-    const double per_volume = (b - a) * c.points.thickness / (static_cast<double>(idx.size()) * c.points.vol[idx[0]]);
+    // The layer's volume: n V where its cells are equal (in that form, whose rounding runs on a
+    // lattice carry), else the sum of the points' volumes (cut cells, a point set on no lattice).
+    double layer = static_cast<double>(idx.size()) * c.points.vol[idx[0]];
+    if (std::any_of(idx.begin(), idx.end(), [&](uint32_t i) { return c.points.vol[i] != c.points.vol[idx[0]]; })) {
+      layer = 0;
+      for (uint32_t i : idx) layer += c.points.vol[i];
+    }
+    const double per_volume = (b - a) * c.points.thickness / layer;
     b_ = {traction_[0] * per_volume, traction_[1] * per_volume};
     return idx;
   }

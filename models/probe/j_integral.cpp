@@ -21,6 +21,7 @@
 
 #include <fmt/core.h>
 
+#include "pdlab/cloud_geometry.hpp"
 #include "pdlab/cracks.hpp"
 #include "pdlab/error.hpp"
 #include "pdlab/micromodulus.hpp"
@@ -44,6 +45,20 @@ double dist_to_segment(const V2& p, const V2& a, const V2& b) {
 std::array<int, 2> cells(double lo, double hi, double x0, double dx, int n) {
   const auto clamp = [&](double c) { return std::isnan(c) ? -1 : static_cast<int>(std::clamp(c, -1.0, static_cast<double>(n))); };
   return {clamp(std::floor((lo - x0) / dx)), clamp(std::ceil((hi - x0) / dx))};
+}
+
+// On no lattice: whether every place of the disk of radius R around `centre` on a square grid of
+// `step` (half the mean spacing) through the centre is covered by the points (PointIndex::covers):
+// the disk lies in the body to within the points' resolution, as on a lattice every cell whose
+// centre lies within R holding a point lets it reach half a spacing past the body's edge.
+bool disk_covered(const PointIndex& index, const V2& centre, double R, double step) {
+  const long m = static_cast<long>(std::ceil(R / step));
+  for (long b = -m; b <= m; ++b)
+    for (long a = -m; a <= m; ++a) {
+      const double x = centre[0] + static_cast<double>(a) * step, y = centre[1] + static_cast<double>(b) * step;
+      if (std::hypot(x - centre[0], y - centre[1]) < R && !index.covers(x, y)) return false;
+    }
+  return true;
 }
 
 // The domain weight: q = 1 within half the radius, a half cosine down to 0 at the radius.
@@ -222,6 +237,7 @@ public:
 
   void start(RunContext& c) override {
     model_.setup(c.sys);
+    if (!c.sys.grid().on_lattice && c.ranks.writer()) index_.emplace(c.sys.grid());
     measure(c);
   }
   void sample(RunContext& c, const Stop& s) override {
@@ -268,6 +284,7 @@ private:
   }
   Frame locate(const RunContext& c);
   int check_disk(const RunContext& c, const Frame& f, int own) const;
+  int check_cracks(const RunContext& c, const Frame& f, int own) const;
   void measure(RunContext& c);
 
   std::optional<V2> point_;
@@ -284,6 +301,7 @@ private:
   std::vector<size_t> domain_;  // local indices of the owned points of the disk
   std::vector<size_t> ring_;    // and of those within a horizon of it
   std::vector<double> vbuf_;
+  std::optional<PointIndex> index_;  // on no lattice, on the writer: the whole body's points
 };
 
 // The tips of crack k: the crack observer's (their damage fronts once grown), else the
@@ -345,13 +363,18 @@ Frame JIntegral::locate(const RunContext& c) {
   return f;
 }
 
-// 1 where a lattice cell within the radius holds no point; 2 + k where crack k (not `own`, the
+// 1 where a lattice cell within the radius holds no point (on no lattice: where a place within
+// the radius is covered by no point, disk_covered); 2 + k where crack k (not `own`, the
 // one whose tip the disk holds) passes within the radius plus a horizon, its tips' growth
 // included; else 0.
 int JIntegral::check_disk(const RunContext& c, const Frame& f, int own) const {
   const Points& G = c.sys.grid();
   const double R = weight_.R, dx = G.dx;
   if (!std::isfinite(f.centre[0]) || !std::isfinite(f.centre[1])) return 1;
+  if (!G.on_lattice) {
+    if (!disk_covered(*index_, f.centre, R, 0.5 * dx)) return 1;
+    return check_cracks(c, f, own);
+  }
   const auto [i0, i1] = cells(f.centre[0] - R, f.centre[0] + R, G.x0, dx, G.nx);
   const auto [j0, j1] = cells(f.centre[1] - R, f.centre[1] + R, G.y0, dx, G.ny);
   if (f.centre[0] - R < G.x0 || f.centre[1] - R < G.y0 || f.centre[0] + R > G.x0 + G.nx * dx || f.centre[1] + R > G.y0 + G.ny * dx)
@@ -361,7 +384,13 @@ int JIntegral::check_disk(const RunContext& c, const Frame& f, int own) const {
       const double x = G.x0 + (i + 0.5) * dx, y = G.y0 + (j + 0.5) * dx;
       if (std::hypot(x - f.centre[0], y - f.centre[1]) < R && G.at(i, j) < 0) return 1;
     }
-  const double reach = R + c.sys.horizon();
+  return check_cracks(c, f, own);
+}
+
+// 2 + k where crack k (not `own`) passes within the radius plus a horizon, its tips' growth
+// included; else 0.
+int JIntegral::check_cracks(const RunContext& c, const Frame& f, int own) const {
+  const double reach = weight_.R + c.sys.horizon();
   for (size_t k = 0; k < c.cfg.cracks.size(); ++k) {
     if (static_cast<int>(k) == own) continue;
     const CrackSpec& cs = c.cfg.cracks[k];
@@ -389,17 +418,21 @@ void JIntegral::measure(RunContext& c) {
   const double R = weight_.R, dx = G.dx;
   domain_.clear(), ring_.clear();
   const double reach = R + S.horizon() + dx;  // every bond of a disk point (partial volumes reach past the horizon)
+  const auto take = [&](size_t g) {
+    const double r = std::hypot(G.x[g] - frame_.centre[0], G.y[g] - frame_.centre[1]);
+    const auto l = r < reach ? c.ranks.owned_index(g) : std::nullopt;
+    if (!l) return;
+    ring_.push_back(*l);
+    if (r < R) domain_.push_back(*l);
+  };
+  if (!G.on_lattice)  // on no lattice: every point (cheap beside the sampling's gather)
+    for (size_t g = 0; g < G.n; ++g) take(g);
   const auto [i0, i1] = cells(frame_.centre[0] - reach, frame_.centre[0] + reach, G.x0, dx, G.nx);
   const auto [j0, j1] = cells(frame_.centre[1] - reach, frame_.centre[1] + reach, G.y0, dx, G.ny);
-  for (int j = j0; j <= j1; ++j)
+  for (int j = j0; j <= j1 && G.on_lattice; ++j)
     for (int i = i0; i <= i1; ++i) {
       const long g = G.at(i, j);
-      if (g < 0) continue;
-      const double r = std::hypot(G.x[g] - frame_.centre[0], G.y[g] - frame_.centre[1]);
-      const auto l = r < reach ? c.ranks.owned_index(static_cast<size_t>(g)) : std::nullopt;
-      if (!l) continue;
-      ring_.push_back(*l);
-      if (r < R) domain_.push_back(*l);
+      if (g >= 0) take(static_cast<size_t>(g));
     }
   std::sort(domain_.begin(), domain_.end());
   const double* u = S.u();

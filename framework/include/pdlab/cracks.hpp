@@ -21,21 +21,28 @@
 #include <utility>
 #include <vector>
 
+#include "pdlab/cloud_geometry.hpp"
 #include "pdlab/model.hpp"
 
 namespace pdlab {
+
+// On a point set on no lattice (Points::on_lattice false) every "grid neighbour" below is a near
+// point (cloud_geometry.hpp: within 1.75 times the pair's mean spacing) and every "spacing" the
+// point's own, h_k; the functions that walk neighbours take the near points a caller built once
+// (near_points(P)), and build them themselves where it passes none. On a lattice `near` is unused.
 
 using Point2 = std::array<double, 2>;
 
 // Whether a crack end lies on the body's edge (a mouth, not a tip): on the full grid within half a
 // spacing of the plate's edge; on any other body, some lattice cell within one spacing of it (or
-// off the lattice) holds no point.
+// off the lattice) holds no point; on no lattice, some place within one spacing of it is covered
+// by no point (on_cloud_edge, cloud_geometry.hpp).
 bool on_body_edge(const Points& P, const Point2& e);
 
 // The points of the damaged region connected to the points next to a crack segment (within dx of
 // it, damage >= level), through the grid's 8-neighbourhood: region[i] = 1.
 std::vector<uint8_t> crack_region(const Points& P, const std::vector<double>& D, double level, const Point2& from,
-                                  const Point2& to);
+                                  const Point2& to, const NearPoints* near = nullptr);
 
 struct DamageFront {
   Point2 position{};  // the interpolated front [m]
@@ -46,7 +53,8 @@ struct DamageFront {
 // nullopt when no point of the region lies on the tip's side.
 std::optional<DamageFront> damage_front(const Points& P, const std::vector<double>& D, double level,
                                         const std::vector<uint8_t>& region, const Point2& end, const Point2& dir,
-                                        const std::optional<Point2>& other, double horizon);
+                                        const std::optional<Point2>& other, double horizon,
+                                        const NearPoints* near = nullptr);
 
 // Where the tip's damaged region splits into two branches: the region's points on the tip's side
 // are binned by their distance from the tip end (bins of max(2 dx, horizon)); a bin holds two
@@ -55,7 +63,8 @@ std::optional<DamageFront> damage_front(const Points& P, const std::vector<doubl
 // non-empty bins both hold two branches; the place is the centroid of the last bin before the
 // split that holds one group (the tip end if none). nullopt without branching.
 std::optional<Point2> branch_point(const Points& P, const std::vector<uint8_t>& region, const Point2& end,
-                                   const Point2& dir, const std::optional<Point2>& other, double horizon);
+                                   const Point2& dir, const std::optional<Point2>& other, double horizon,
+                                   const NearPoints* near = nullptr);
 
 // What the crack observer tells the observers that run after it (a J-integral probe that follows
 // a tip): the tips of pre-crack `crack` (on_body_edge ends excluded) as measured at the last

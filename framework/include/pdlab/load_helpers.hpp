@@ -31,8 +31,9 @@ class Shape;
 
 // The points whose cell centre lies in the box; the outer layer of points of an edge
 // ("top", "bottom", "left", "right": the outermost point of each lattice column or row, the
-// outer row or column of a full grid) with their position along it, from the body's bounding-box
-// corner, in [a, b] [m].
+// outer row or column of a full grid; on no lattice the points within half their spacing of the
+// body's outer extent across their own stretch of the edge, docs/experiment-format.md) with their
+// position along it, from the body's bounding-box corner, in [a, b] [m].
 std::vector<uint32_t> points_in_box(const Points& P, const Box& b);
 std::vector<uint32_t> points_on_edge(const Points& P, const std::string& edge, double a, double b);
 // The points whose cell centre lies in a shape; those in the load's region (ctx.spec.region).

@@ -62,7 +62,8 @@ private:
 // no point is left.
 void build_lattice(const ExperimentConfig& cfg, Points& P);
 
-// The points' pieces: groups connected through the lattice's 8-neighbourhood.
+// The points' pieces: groups connected through the lattice's 8-neighbourhood; on no lattice,
+// through the near points (cloud_geometry.hpp: within 1.75 times the pair's mean spacing).
 size_t count_pieces(const Points& P);
 // The area the points cover: their volumes over the thickness [m^2].
 double body_area(const Points& P);
@@ -78,7 +79,9 @@ private:
 };
 
 // Points on the body's boundary (a lattice neighbour in one of the four axis directions is not a
-// point) that lie in `region`, and the length of the body's boundary inside the region [m].
+// point; on no lattice, the near points leave an empty wedge wider than 135 degrees around it:
+// boundary_flags, cloud_geometry.hpp) that lie in `region`, and the length of the body's boundary
+// inside the region [m].
 std::vector<uint32_t> boundary_points_in(const Points& P, const Shape& region);
 double boundary_length_in(const ExperimentConfig& cfg, const Shape& region, double dx);
 

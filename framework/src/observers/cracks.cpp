@@ -33,8 +33,10 @@ double segment_distance(double px, double py, const std::array<double, 2>& a, co
 // along the damaged region (multi-source Dijkstra over the 8-neighbourhood, seeded at damaged
 // points within 1.5 dx of each segment); the points are binned by that distance in bins of
 // max(dx, 1 mm), and each bin's centroid is one node of the crack's polyline, which starts at
-// the pre-crack's `to` end.
-std::vector<std::vector<std::array<double, 2>>> crack_paths(const System& S, const std::vector<double>& D, double level) {
+// the pre-crack's `to` end. On no lattice: over the near points (cloud_geometry.hpp), seeded
+// within 1.5 of a point's own spacing, the steps their distances, the bins of max(mean spacing, 1 mm).
+std::vector<std::vector<std::array<double, 2>>> crack_paths(const System& S, const std::vector<double>& D, double level,
+                                                            const NearPoints* near) {
   const Points& P = S.grid();
   const auto& cracks = S.config().cracks;
   const double inf = std::numeric_limits<double>::infinity();
@@ -44,7 +46,7 @@ std::vector<std::vector<std::array<double, 2>>> crack_paths(const System& S, con
   std::priority_queue<Item, std::vector<Item>, std::greater<>> heap;
   for (size_t k = 0; k < cracks.size(); ++k)
     for (size_t i = 0; i < P.n; ++i)
-      if (D[i] >= level && segment_distance(P.x[i], P.y[i], cracks[k].from, cracks[k].to) <= 1.5 * P.dx) {
+      if (D[i] >= level && segment_distance(P.x[i], P.y[i], cracks[k].from, cracks[k].to) <= 1.5 * P.spacing(i)) {
         dist[i] = 0.0, label[i] = static_cast<int>(k);
         heap.push({0.0, i});
       }
@@ -52,14 +54,19 @@ std::vector<std::vector<std::array<double, 2>>> crack_paths(const System& S, con
     const auto [d, i] = heap.top();
     heap.pop();
     if (d > dist[i]) continue;
+    const auto relax = [&](size_t q, double w) {
+      if (D[q] >= level && w < dist[q]) dist[q] = w, label[q] = label[i], heap.push({w, q});
+    };
+    if (!P.on_lattice) {
+      near->each(i, [&](size_t q) { relax(q, d + std::hypot(P.x[q] - P.x[i], P.y[q] - P.y[i])); });
+      continue;
+    }
     const int ii = P.col(i), jj = P.row(i);
     for (int dj = -1; dj <= 1; ++dj)
       for (int di = -1; di <= 1; ++di) {
         const long at = P.at(ii + di, jj + dj);
         if ((di == 0 && dj == 0) || at < 0) continue;
-        const size_t q = static_cast<size_t>(at);
-        const double w = d + std::hypot(di, dj) * P.dx;
-        if (D[q] >= level && w < dist[q]) dist[q] = w, label[q] = label[i], heap.push({w, q});
+        relax(static_cast<size_t>(at), d + std::hypot(di, dj) * P.dx);
       }
   }
   const double bin = std::max(P.dx, 1.0e-3);
@@ -226,7 +233,7 @@ public:
   void finish(RunContext& c, RunEnd&) override {
     if (tracks_.empty()) return;
     const std::vector<double> D = c.system.grid_damage();
-    if (c.ranks.writer()) paths_ = crack_paths(c.sys, D, c.cfg.output.tip_damage);
+    if (c.ranks.writer()) paths_ = crack_paths(c.sys, D, c.cfg.output.tip_damage, near(c.sys.grid()));
   }
 
   void summarize(const RunContext& c, nlohmann::json& s) const override {
@@ -281,9 +288,9 @@ private:
     for (size_t k = 0; k < tracks_.size(); ++k) {
       if (tracks_[k].tips.empty()) continue;
       const auto& cs = c.cfg.cracks[k];
-      const std::vector<uint8_t> region = crack_region(P, D, level, cs.from, cs.to);
+      const std::vector<uint8_t> region = crack_region(P, D, level, cs.from, cs.to, near(P));
       for (Tip& tip : tracks_[k].tips) {
-        const auto f = damage_front(P, D, level, region, tip.end, tip.dir, tip.other, c.sys.horizon());
+        const auto f = damage_front(P, D, level, region, tip.end, tip.dir, tip.other, c.sys.horizon(), near(P));
         const double front = f ? f->distance : tip.front0;
         if (initial) tip.front0 = front;
         if (front - tip.front0 > tip.growth) tip.growth = front - tip.front0, tip.position = f->position;
@@ -293,9 +300,17 @@ private:
         tip.speed = least_squares_slope(tip.samples);
         if (t - tip.samples.front().first >= window * (1 - 1e-9)) tip.max_speed = std::max(tip.max_speed, tip.speed);
         if (!tip.branch_time && tip.growth > 0)
-          if (const auto b = branch_point(P, region, tip.end, tip.dir, tip.other, c.sys.horizon())) tip.branch_time = t, tip.branch_at = *b;
+          if (const auto b = branch_point(P, region, tip.end, tip.dir, tip.other, c.sys.horizon(), near(P)))
+            tip.branch_time = t, tip.branch_at = *b;
       }
     }
+  }
+
+  // The whole body's near points on no lattice, built at the first use (nullptr on a lattice).
+  const NearPoints* near(const Points& P) {
+    if (P.on_lattice) return nullptr;
+    if (!near_) near_ = near_points(P);
+    return &*near_;
   }
 
   const Track* main_track() const {
@@ -319,6 +334,7 @@ private:
 
   std::vector<Track> tracks_;
   std::vector<std::vector<std::array<double, 2>>> paths_;
+  std::optional<NearPoints> near_;
   const System* sys_ = nullptr;
   size_t broken_ = 0;  // directed bonds broken by fracture, all ranks, at the last sample
 };
