@@ -1,12 +1,13 @@
 // Compact-tension specimen C(T) in the proportions of ASTM E399 (Annex A4): width W = 50 mm from
 // the load line to the back edge, overall 1.25 W x 1.2 W, two pin holes of diameter 0.25 W at
 // +-0.275 W from the crack line on the load line, a machined notch of width 1.5 mm from the front
-// edge to a = 0.5 W. Coordinates in metres; the load line at x = 0, the crack line at y = 0.
+// edge to 0.45 W (the fatigue pre-crack that E399 grows from it to a = 0.5 W is the experiment
+// file's [[crack]]). Coordinates in metres; the load line at x = 0, the crack line at y = 0.
 // Physical groups: surface "body"; curves "pin_top", "pin_bottom" (the holes), "notch" (the slot's
 // faces and tip), "back" (the edge opposite the notch).
 SetFactory("OpenCASCADE");
 W = 0.050;        // width [m]
-a = 0.5 * W;      // notch length from the load line [m]
+a = 0.45 * W;     // machined notch length from the load line [m]
 b = 0.0015;       // notch width [m]
 r = 0.125 * W;    // pin-hole radius [m]
 e = 0.275 * W;    // pin-hole centre above and below the crack line [m]

@@ -226,3 +226,10 @@ if(PDLAB_BUILD_PYTHON)
                        ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;OMP_WAIT_POLICY=PASSIVE"
                        PASS_REGULAR_EXPRESSION "gradient_smooth_step +completed")
 endif()
+
+# Bodies from meshes and point files through the experiment file ([geometry] shape = "mesh" or
+# "points"): against the lattice, against each other, and their bad input.
+pdlab_test(test_mesh_body verification test_mesh_body.cpp)
+if(PDLAB_HAVE_GMSH)
+  set_property(TEST test_mesh_body APPEND PROPERTY ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan_gmsh.supp")
+endif()

@@ -366,8 +366,8 @@ TEST_CASE("meshes: the element areas of curved bodies are the exact areas less t
   CHECK(d.set("rim")->points.size() > 50);
   // Compact tension (ASTM E399 proportions, W = 50 mm): 1.25 W x 1.2 W, less two pin holes of
   // radius W/8 (each mesh hole is its inscribed polygon: the body gains the holes' segments) and
-  // the notch b x (0.25 W + a).
-  const double W = 0.050, a = 0.5 * W, b = 0.0015, rp = 0.125 * W, e = 0.275 * W;
+  // the machined notch b x (0.25 W + a), a = 0.45 W.
+  const double W = 0.050, a = 0.45 * W, b = 0.0015, rp = 0.125 * W, e = 0.275 * W;
   const PointCloud ct = read_mesh(kExperiments + "compact_tension.geo");
   const double ct_exact = 1.25 * W * 1.2 * W - 2 * std::numbers::pi * rp * rp - b * (0.25 * W + a);
   const double ct_seg = chords(kExperiments + "compact_tension.geo", {"pin_top"}, 0, e, rp).segments +

@@ -127,7 +127,7 @@ PointCloud permuted(const PointCloud& c, const std::vector<uint32_t>& order) {
   std::vector<uint32_t> where(n);
   for (size_t k = 0; k < n; ++k) where[order[k]] = static_cast<uint32_t>(k);
   for (const PointSet& s : c.sets) {
-    PointSet t{s.name, s.dim, {}};
+    PointSet t{s.name, s.dim, {}, s.length};
     t.points.reserve(s.points.size());
     for (uint32_t i : s.points) t.points.push_back(where[i]);
     std::sort(t.points.begin(), t.points.end());

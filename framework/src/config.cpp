@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -10,11 +11,13 @@
 #include <fmt/core.h>
 #include <fmt/ranges.h>
 
+#include "pdlab/cloud_neighbors.hpp"
 #include "pdlab/error.hpp"
 #include "pdlab/fields.hpp"
 #include "pdlab/integrator.hpp"
 #include "pdlab/observer.hpp"
 #include "pdlab/plugins.hpp"
+#include "pdlab/point_source.hpp"
 #include "pdlab/shapes.hpp"
 #include "pdlab/toml_reader.hpp"
 
@@ -229,11 +232,64 @@ static ShapeSpec read_shape(Section& s, const ExperimentConfig& c, const std::ve
   return sp;
 }
 
+// [geometry] shape = "mesh" or "points": the points of a Gmsh file or a point file (file, relative
+// to the experiment file), read here so that every later table is checked against them: boxes and
+// points against the box their cells span, region names against the file's named sets.
+static void read_point_body(Section& s, ExperimentConfig& c, const std::string& kind) {
+  for (const char* k : {"add", "subtract"})
+    if (s.has(k)) s.fail(k, fmt::format("expected no [[geometry.{}]] tables with shape = \"{}\" (they combine lattice shapes)", k, kind));
+  c.geometry.shape = kind;
+  c.geometry.body.kind = kind, c.geometry.body.line = s.line();
+  c.geometry.file = s.string("file");
+  if (c.geometry.file.empty()) s.fail("file", fmt::format("expected the path of the {} file", kind == "mesh" ? "Gmsh .geo or .msh" : "point (.csv, .h5)"));
+  namespace fs = std::filesystem;
+  fs::path path(c.geometry.file);
+  if (path.is_relative()) path = fs::path(c.file).parent_path() / path;
+  // The resolved configuration (config.resolved.toml, which a resume reads from the output folder)
+  // names the file by its absolute path.
+  if (auto* g = c.raw["geometry"].as_table()) g->insert_or_assign("file", fs::absolute(path).lexically_normal().string());
+  PointCloud cloud;
+  try {
+    cloud = kind == "mesh" ? read_mesh(path.string()) : read_points(path.string());
+  } catch (const InputError& e) {
+    s.fail("file", e.line() ? fmt::format("{}:{}: {}", e.file(), e.line(), e.message()) : fmt::format("{}: {}", e.file(), e.message()));
+  }
+  // Every region of the file is a named set too (a point file's region column; a mesh's "body").
+  for (size_t r = 0; r < cloud.region_names.size(); ++r) {
+    if (cloud.set(cloud.region_names[r])) continue;
+    PointSet set{cloud.region_names[r], 2, {}, 0};
+    for (size_t k = 0; k < cloud.size(); ++k)
+      if (cloud.region[k] == static_cast<int32_t>(r)) set.points.push_back(static_cast<uint32_t>(k));
+    cloud.sets.push_back(std::move(set));
+  }
+  std::vector<uint32_t> order = hilbert_order(cloud.x, cloud.y);
+  auto ordered = std::make_shared<PointCloud>(permuted(cloud, order));
+  Box b{INFINITY, INFINITY, -INFINITY, -INFINITY};
+  for (size_t k = 0; k < ordered->size(); ++k) {
+    const double h = 0.5 * std::sqrt(ordered->area[k]);
+    b = {std::min(b.x0, ordered->x[k] - h), std::min(b.y0, ordered->y[k] - h), std::max(b.x1, ordered->x[k] + h),
+         std::max(b.y1, ordered->y[k] + h)};
+  }
+  c.geometry.bounds = b;
+  c.geometry.length = b.x1 - b.x0, c.geometry.width = b.y1 - b.y0;
+  c.geometry.cloud = std::move(ordered);
+}
+
 // [geometry]: the body's shape, its thickness, and its [[geometry.add]] / [[geometry.subtract]]
-// tables, applied in file order.
+// tables, applied in file order; or a point set's file.
 static void read_geometry(Section& top, ExperimentConfig& c) {
   Section s = top.sub("geometry", true);
   c.geometry.thickness = s.positive("thickness", 1.0, "a positive thickness in m");
+  if (s.has("shape")) {
+    const std::string kind = s.string("shape");
+    if (kind == "mesh" || kind == "points") {
+      read_point_body(s, c, kind);
+      s.finish();
+      return;
+    }
+  }
+  s.allow("file");
+  if (s.has("file")) s.fail("file", "expected shape = \"mesh\" or \"points\" with a file (a lattice shape takes no file)");
   std::vector<std::pair<bool, Section>> ops;
   for (auto& t : s.array_of_tables("add")) ops.emplace_back(true, t);
   for (auto& t : s.array_of_tables("subtract")) ops.emplace_back(false, t);
@@ -263,19 +319,26 @@ static void read_regions(Section& top, ExperimentConfig& c) {
     if (r.name.empty()) s.fail("name", "expected a non-empty region name");
     for (const auto& q : c.regions)
       if (q.name == r.name) s.fail("name", fmt::format("a region named \"{}\" is defined already (line {})", r.name, q.line));
+    if (c.geometry.cloud && c.geometry.cloud->set(r.name))
+      s.fail("name", fmt::format("the {} file {} names a set \"{}\" already (expected a name of its own)", c.geometry.shape,
+                                 c.geometry.file, r.name));
     r.shape = read_shape(s, c, {"name"});
     c.regions.push_back(std::move(r));
   }
 }
 
-// A region = "name" key: the name of a [[region]] defined in the file.
+// A region = "name" key: the name of a [[region]] defined in the file, or of a set of the body's
+// mesh or point file (a Gmsh physical group; a point file's region names).
 static std::string region_name(Section& s, const ExperimentConfig& c) {
   const std::string name = s.string("region");
   std::vector<std::string> names;
   for (const auto& r : c.regions) names.push_back(r.name);
+  if (c.geometry.cloud)
+    for (const auto& q : c.geometry.cloud->sets) names.push_back(q.name);
   if (std::find(names.begin(), names.end(), name) == names.end()) {
     const std::string hint = suggest(name, names);
-    s.fail("region", fmt::format("no [[region]] is named \"{}\"{}; defined: {}", name,
+    s.fail("region", fmt::format("no [[region]]{} is named \"{}\"{}; defined: {}",
+                                 c.geometry.cloud ? fmt::format(" or set of {}", c.geometry.file) : std::string(), name,
                                  hint.empty() ? "" : fmt::format(" (did you mean \"{}\"?)", hint),
                                  names.empty() ? "none" : fmt::format("{}", fmt::join(names, ", "))));
   }
@@ -285,7 +348,7 @@ static std::string region_name(Section& s, const ExperimentConfig& c) {
 // The grid against the plate, and the memory it would take, before anything is allocated.
 static void check_grid(Section& s, const ExperimentConfig& c, bool has_m) {
   const double dx = c.discretization.dx;
-  if (dx > std::min(c.geometry.length, c.geometry.width) / 2)
+  if (!c.geometry.from_points() && dx > std::min(c.geometry.length, c.geometry.width) / 2)
     s.fail("dx", fmt::format("expected at most half the plate's smaller side ({} m), got {}",
                              std::min(c.geometry.length, c.geometry.width) / 2, dx));
   if (c.discretization.horizon > std::min(c.geometry.length, c.geometry.width))
@@ -293,10 +356,17 @@ static void check_grid(Section& s, const ExperimentConfig& c, bool has_m) {
            fmt::format("horizon {} m is larger than the plate's smaller side {} m", c.discretization.horizon,
                        std::min(c.geometry.length, c.geometry.width)));
   // Memory estimate before anything is allocated: ~ pi (d/dx + 1/2)^2 bonds per point.
-  const double nx = std::round(c.geometry.length / dx), ny = std::round(c.geometry.width / dx);
+  const bool cloud = c.geometry.from_points();
+  const double nx = cloud ? static_cast<double>(c.geometry.cloud->size()) : std::round(c.geometry.length / dx);
+  const double ny = cloud ? 1.0 : std::round(c.geometry.width / dx);
   const double md = c.discretization.horizon / dx + 0.5;
   const double bytes = nx * ny * (3.14159265358979 * md * md * 80.0 + 200.0);
   const double limit = 16.0 * 1024 * 1024 * 1024;  // a 24 GiB machine keeps headroom for output
+  if (bytes > limit && cloud)
+    s.fail(c.discretization.m ? "m" : "horizon",
+           fmt::format("point set too large: {:.0f} points with this horizon need about {:.1f} GiB, more than the {:.0f} GiB "
+                       "allowed; use a smaller horizon or a coarser mesh", nx, bytes / (1024.0 * 1024 * 1024),
+                       limit / (1024.0 * 1024 * 1024)));
   if (bytes > limit)
     s.fail("dx", fmt::format("grid too large: {:.0f} x {:.0f} points need about {:.1f} GiB, more than the "
                              "{:.0f} GiB allowed; use a coarser dx", nx, ny, bytes / (1024.0 * 1024 * 1024),
@@ -305,7 +375,18 @@ static void check_grid(Section& s, const ExperimentConfig& c, bool has_m) {
 
 static void read_discretization(Section& top, ExperimentConfig& c) {
   Section s = top.sub("discretization", true);
-  c.discretization.dx = s.positive("dx", std::nullopt, "a positive length in m");
+  if (c.geometry.from_points()) {  // the spacing is the points' own: their mean, sqrt(area / points)
+    if (s.has("dx"))
+      s.fail("dx", fmt::format("expected no dx with shape = \"{}\" (the spacing is the points' own; give horizon in m, "
+                               "or m for m x their mean spacing)", c.geometry.shape));
+    if (s.has("boundary_volume"))
+      s.fail("boundary_volume", fmt::format("expected no boundary_volume with shape = \"{}\" (each point's area is the file's)",
+                                            c.geometry.shape));
+    s.allow("dx");
+    c.discretization.dx = summarize(*c.geometry.cloud).mean_size;
+  } else {
+    c.discretization.dx = s.positive("dx", std::nullopt, "a positive length in m");
+  }
   const bool has_m = s.has("m"), has_h = s.has("horizon");
   if (has_m && has_h) s.fail("horizon", "conflicts with m: give exactly one of m or horizon");
   if (!has_m && !has_h) s.fail("m", "missing: give exactly one of m (horizon / dx) or horizon (m)");

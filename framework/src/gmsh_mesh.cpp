@@ -165,16 +165,23 @@ void surface_points(const std::string& path, int s, int32_t region, const std::u
 }
 
 // The points of the elements that share an edge with a line element of each physical curve.
-void curve_sets(const std::vector<Group>& curves, const Elements& el, PointCloud& c) {
+// The curve's length is the sum of its line elements' chords.
+void curve_sets(const std::vector<Group>& curves, const Elements& el, const std::unordered_map<size_t, Node>& nodes,
+                PointCloud& c) {
   for (const Group& g : curves) {
     std::vector<uint64_t> edges;
+    double length = 0;
     for (int curve : g.entities) {
       for_each_element(1, curve, [&](int nn, int, const size_t* v) {
-        if (nn >= 2) edges.push_back(edge_key(v[0], v[1]));
+        if (nn < 2) return;
+        edges.push_back(edge_key(v[0], v[1]));
+        const Node& a = nodes.at(v[0]);
+        const Node& b = nodes.at(v[1]);
+        length += std::hypot(b.x - a.x, b.y - a.y);
       });
     }
     std::sort(edges.begin(), edges.end());
-    PointSet set{g.name, 1, {}};
+    PointSet set{g.name, 1, {}, length};
     for (size_t i = 0; i + 1 < el.corner_at.size(); ++i) {
       const size_t a = el.corner_at[i], m = el.corner_at[i + 1] - a;
       for (size_t k = 0; k < m; ++k)
@@ -234,7 +241,7 @@ PointCloud model_points(const std::string& path) {
         for (size_t i = first_of[k]; i < first_of[k + 1]; ++i) set.points.push_back(static_cast<uint32_t>(i));
     c.sets.push_back(std::move(set));
   }
-  curve_sets(curves, el, c);
+  curve_sets(curves, el, nodes, c);
   for (size_t a = 0; a < c.sets.size(); ++a)
     for (size_t b = a + 1; b < c.sets.size(); ++b)
       if (c.sets[a].name == c.sets[b].name)

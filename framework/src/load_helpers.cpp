@@ -6,6 +6,7 @@
 #include <fmt/core.h>
 
 #include "pdlab/error.hpp"
+#include "pdlab/point_source.hpp"
 #include "pdlab/shapes.hpp"
 #include "pdlab/toml_reader.hpp"
 
@@ -102,13 +103,24 @@ std::vector<uint32_t> points_in(const Points& P, const Shape& region) {
 
 std::vector<uint32_t> region_boundary(const Load::SetupContext& c, double& scale) {
   const Regions regions(c.cfg);
+  const PointSet* set = regions.set(c.spec.region);
+  if (set && set->dim != 1)
+    throw InputError(c.cfg.file, c.spec.line_of("region"), c.key + ".region",
+                     fmt::format("expected a physical curve of {} (a traction acts on a boundary), got the surface \"{}\"",
+                                 c.cfg.geometry.file, c.spec.region));
   const Shape& region = regions.get(c.spec.region);
-  std::vector<uint32_t> idx = boundary_points_in(c.points, region);
+  // A curve of a mesh: the points of the elements along it, and its own length. A [[region]] on a
+  // point set: its boundary points there, each standing for its spacing of boundary (an estimate).
+  std::vector<uint32_t> idx = set ? set->points : boundary_points_in(c.points, region);
   if (idx.empty())
     no_points_selected(c, "region", fmt::format("no boundary point of the body lies in region \"{}\"", c.spec.region));
-  double vol = 0;
-  for (uint32_t i : idx) vol += c.points.vol[i];
-  scale = boundary_length_in(c.cfg, region, c.points.dx) * c.points.thickness / vol;
+  double vol = 0, length = 0;
+  for (uint32_t i : idx) vol += c.points.vol[i], length += c.points.spacing(i);
+  if (set)
+    length = set->length;
+  else if (c.points.on_lattice)
+    length = boundary_length_in(c.cfg, region, c.points.dx);
+  scale = length * c.points.thickness / vol;
   return idx;
 }
 

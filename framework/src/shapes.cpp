@@ -7,7 +7,9 @@
 
 #include <fmt/core.h>
 
+#include "bucket_grid.hpp"
 #include "pdlab/error.hpp"
+#include "pdlab/point_source.hpp"
 
 namespace pdlab {
 
@@ -162,8 +164,82 @@ double body_area(const Points& P) {
   return v / P.thickness;
 }
 
+namespace {
+
+// A named set of a mesh or point file as a region: the part of the plane nearer to one of its
+// points than to any other point of the body (the union of its points' Voronoi cells), so that a
+// point of the body lies in it exactly when it is one of the set's points.
+class PointSetShape : public Shape {
+public:
+  PointSetShape(std::shared_ptr<const PointCloud> cloud, const PointSet& s)
+      : cloud_(std::move(cloud)), c_(*cloud_), grid_(c_.x, c_.y, 0.0), in_(c_.size(), 0), area_(0) {
+    const PointCloud& c = c_;
+    bounds_ = {INFINITY, INFINITY, -INFINITY, -INFINITY};
+    for (uint32_t k : s.points) {
+      in_[k] = 1, area_ += c.area[k];
+      const double h = 0.5 * std::sqrt(c.area[k]);
+      bounds_ = {std::min(bounds_.x0, c.x[k] - h), std::min(bounds_.y0, c.y[k] - h), std::max(bounds_.x1, c.x[k] + h),
+                 std::max(bounds_.y1, c.y[k] + h)};
+    }
+    length_ = s.length;
+  }
+  bool contains(double x, double y) const override { return in_[nearest(x, y)] != 0; }
+  Box bounds() const override { return bounds_; }
+  double area() const override { return area_; }  // the set's points' areas [m^2]
+  void boundary(double, std::vector<Segment>&) const override {}  // none drawn: the set's curve length stands for it
+  double length() const { return length_; }
+
+private:
+  size_t nearest(double x, double y) const {
+    const long cx = std::clamp(static_cast<long>(std::floor((x - grid_.x0) / grid_.cs)), 0L, grid_.ncx - 1);
+    const long cy = std::clamp(static_cast<long>(std::floor((y - grid_.y0) / grid_.cs)), 0L, grid_.ncy - 1);
+    double best2 = INFINITY;
+    size_t best = 0;
+    const double ox = std::max({grid_.x0 - x, x - (grid_.x0 + static_cast<double>(grid_.ncx) * grid_.cs), 0.0});
+    const double oy = std::max({grid_.y0 - y, y - (grid_.y0 + static_cast<double>(grid_.ncy) * grid_.cs), 0.0});
+    for (long r = 0; r <= std::max(grid_.ncx, grid_.ncy); ++r) {
+      grid_.ring(cx, cy, r, [&](uint32_t j) {
+        const double ex = c_.x[j] - x, ey = c_.y[j] - y, d2 = ex * ex + ey * ey;
+        if (d2 < best2 || (d2 == best2 && j < best)) best2 = d2, best = j;
+      });
+      const double reach = static_cast<double>(r) * grid_.cs - std::hypot(ox, oy);  // no point beyond ring r is closer
+      if (reach > 0 && best2 < reach * reach) break;
+    }
+    return best;
+  }
+  std::shared_ptr<const PointCloud> cloud_;
+  const PointCloud& c_;
+  detail::BucketGrid grid_;
+  std::vector<uint8_t> in_;
+  double area_, length_ = 0;
+  Box bounds_;
+};
+
+}  // namespace
+
 Regions::Regions(const ExperimentConfig& cfg) {
   for (const auto& r : cfg.regions) shapes_.emplace_back(r.name, make_shape(r.shape, cfg.file));
+  if (const auto& c = cfg.geometry.cloud) {
+    cloud_ = c;
+    for (const PointSet& s : c->sets) {
+      shapes_.emplace_back(s.name, std::make_unique<PointSetShape>(c, s));
+      sets_.emplace_back(s.name, &s);
+    }
+  }
+}
+
+std::unique_ptr<Shape> region_shape(const ExperimentConfig& cfg, const std::string& name) {
+  for (const auto& r : cfg.regions)
+    if (r.name == name) return make_shape(r.shape, cfg.file);
+  if (const auto& c = cfg.geometry.cloud)
+    if (const PointSet* s = c->set(name)) return std::make_unique<PointSetShape>(c, *s);
+  throw std::out_of_range("no region named " + name);
+}
+
+const PointSet* Regions::set(const std::string& name) const {
+  for (const auto& [n, s] : sets_)
+    if (n == name) return s;
+  return nullptr;
 }
 
 const Shape& Regions::get(const std::string& name) const {

@@ -15,7 +15,9 @@
 #include "pdlab/finite.hpp"
 #include "pdlab/integrator.hpp"
 #include "pdlab/neighbors.hpp"
+#include "pdlab/cloud_neighbors.hpp"
 #include "pdlab/cracks.hpp"
+#include "pdlab/point_source.hpp"
 #include "pdlab/shapes.hpp"
 
 namespace pdlab {
@@ -82,7 +84,10 @@ System::System(const ExperimentConfig& cfg) : cfg_(cfg) {
   build_material();
   decompose();  // one rank's part of the plate under mpirun (system_decomposed.cpp)
   const size_t n = disc_.points_.n;
-  disc_.spacing_.assign(n, disc_.points_.dx);
+  if (disc_.points_.h.empty())
+    disc_.spacing_.assign(n, disc_.points_.dx);
+  else
+    disc_.spacing_ = disc_.points_.h;
   disc_.horizon_.assign(n, disc_.delta_);
   build_bonds();
   cut_precracks();
@@ -98,9 +103,25 @@ System::System(const ExperimentConfig& cfg) : cfg_(cfg) {
   tip_broken_ = tip_rows_broken();
 }
 
-// The body's cell-centred lattice (model.hpp, shapes.hpp).
+// The body's cell-centred lattice (model.hpp, shapes.hpp), or the points of its mesh or point
+// file, in the Hilbert order the experiment was read with (config.hpp), on no lattice.
 void System::build_grid() {
   Points& P = disc_.points_;
+  if (const auto& cloud = cfg_.geometry.cloud) {
+    const PointCloud& c = *cloud;
+    P.n = c.size();
+    P.on_lattice = false;
+    P.nx = P.ny = 0;
+    P.dx = cfg_.discretization.dx;
+    P.thickness = cfg_.geometry.thickness;
+    P.x0 = cfg_.geometry.bounds.x0, P.y0 = cfg_.geometry.bounds.y0;
+    P.x = c.x, P.y = c.y;
+    P.vol.resize(P.n), P.h.resize(P.n);
+    for (size_t k = 0; k < P.n; ++k) P.vol[k] = c.area[k] * P.thickness, P.h[k] = std::sqrt(c.area[k]);
+    P.rho.resize(P.n), P.E.resize(P.n), P.G0.resize(P.n);
+    disc_.lattice_.reset();
+    return;
+  }
   build_lattice(cfg_, P);
   P.rho.resize(P.n), P.E.resize(P.n), P.G0.resize(P.n);
   disc_.lattice_ = Lattice{P.nx, P.ny, P.dx, P.x0, P.y0, P.full_grid()};
@@ -112,14 +133,13 @@ void System::build_material() {
   Points& P = disc_.points_;
   std::unique_ptr<MaterialField>& material = model_.material_;
   const int axis = cfg_.material.axis == "x" ? 0 : 1;
+  // A lattice's extent is its cells' (nx dx); a point set's, the box its cells span.
+  const double extent = !P.on_lattice ? (axis == 0 ? cfg_.geometry.length : cfg_.geometry.width) : axis == 0 ? P.nx * P.dx : P.ny * P.dx;
   material = std::make_unique<MaterialField>(make_plugin<GradientLaw>(cfg_.material.gradient, cfg_.material.params, cfg_.file),
-                                             axis, axis == 0 ? P.nx * P.dx : P.ny * P.dx, cfg_.material.from,
-                                             cfg_.material.to, axis == 0 ? P.x0 : P.y0);
+                                             axis, extent, cfg_.material.from, cfg_.material.to, axis == 0 ? P.x0 : P.y0);
   if (!cfg_.material.regions.empty()) {
-    const Regions regions(cfg_);
     for (const auto& r : cfg_.material.regions) {
-      const RegionSpec& spec = *std::find_if(cfg_.regions.begin(), cfg_.regions.end(), [&](const RegionSpec& q) { return q.name == r.region; });
-      std::unique_ptr<Shape> where = make_shape(spec.shape, cfg_.file);
+      std::unique_ptr<Shape> where = region_shape(cfg_, r.region);
       const Box b = where->bounds();
       const int ax = r.axis == "x" ? 0 : 1;
       material->add_region(std::move(where), make_plugin<GradientLaw>(r.gradient, r.params, cfg_.file), ax,
@@ -127,9 +147,13 @@ void System::build_material() {
     }
   }
   disc_.region_.assign(P.n, -1);
+  const PointCloud* cloud = cfg_.geometry.cloud.get();
   for (size_t k = 0; k < P.n; ++k) {
     disc_.region_[k] = material->region_at(P.x[k], P.y[k]);
-    const MaterialProps m = material->at(P.x[k], P.y[k]);
+    MaterialProps m = material->at(P.x[k], P.y[k]);
+    if (cloud && !cloud->E.empty()) m.E = cloud->E[k];  // a point file's own values win over the laws
+    if (cloud && !cloud->rho.empty()) m.rho = cloud->rho[k];
+    if (cloud && !cloud->G0.empty()) m.G0 = cloud->G0[k];
     P.E[k] = m.E, P.rho[k] = m.rho, P.G0[k] = m.G0;
     if (!(m.E > 0 && m.rho > 0 && m.G0 > 0 && std::isfinite(m.E + m.rho + m.G0)))
       throw InputError(cfg_.file, 0, "material.gradient",
@@ -144,7 +168,14 @@ void System::build_bonds() {
   const double horizon = disc_.delta_;
   const std::optional<Decomposition>& decomp = disc_.decomp_;
   const bool pv = cfg_.discretization.partial_volume;
-  Families fam = cell_list_families(P.x, P.y, search_radius(horizon, P.dx, pv));
+  // A point set on no lattice: its pairs within d + (h_i + h_j) / 2, the partial volume over the
+  // pair's mean side (cloud_neighbors.hpp); on a lattice h_i = h_j = dx and both rules agree.
+  PointCloud held;
+  if (!P.on_lattice) {
+    held.x = P.x, held.y = P.y, held.area.resize(P.n);
+    for (size_t k = 0; k < P.n; ++k) held.area[k] = P.h[k] * P.h[k];
+  }
+  Families fam = P.on_lattice ? cell_list_families(P.x, P.y, search_radius(horizon, P.dx, pv)) : cloud_families(held, horizon, pv);
   BondFamily& B = disc_.bonds_;
   B.offset.assign(P.n + 1, 0);
   for (size_t i = 0; i < P.n; ++i) {
@@ -155,7 +186,7 @@ void System::build_bonds() {
     for (uint32_t k = fam.offset[i]; k < fam.offset[i + 1]; ++k) {
       const uint32_t j = fam.nbr[k];
       const double r = std::hypot(P.x[j] - P.x[i], P.y[j] - P.y[i]);
-      const double beta = partial_volume_factor(r, horizon, P.dx, pv);
+      const double beta = P.on_lattice ? partial_volume_factor(r, horizon, P.dx, pv) : cloud_partial_volume(r, horizon, P.h[i], P.h[j], pv);
       if (beta <= 0) continue;
       B.nbr.push_back(j);
       B.len.push_back(r);
@@ -182,7 +213,7 @@ void System::build_bonds() {
 void System::cut_precracks() {
   const Points& P = disc_.points_;
   BondFamily& B = disc_.bonds_;
-  const double dx = P.dx, horizon = disc_.delta_;
+  const double horizon = disc_.delta_;
   std::vector<uint8_t>& near_tip = disc_.near_tip_;
   std::vector<uint8_t>& crack_seed = disc_.crack_seed_;
   size_t& precrack_bonds = disc_.precrack_bonds_;
@@ -211,7 +242,7 @@ void System::cut_precracks() {
         if (std::hypot(P.x[i] - e[0], P.y[i] - e[1]) <= horizon) near_tip[i] = 1;
     }
     for (size_t i = 0; i < P.n; ++i)
-      if (point_segment_distance(P.x[i], P.y[i], c.from[0], c.from[1], c.to[0], c.to[1]) <= dx) crack_seed[i] = 1;
+      if (point_segment_distance(P.x[i], P.y[i], c.from[0], c.from[1], c.to[0], c.to[1]) <= P.spacing(i)) crack_seed[i] = 1;
   }
 }
 

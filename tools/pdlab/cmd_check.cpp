@@ -9,6 +9,7 @@
 
 #include "commands.hpp"
 #include "pdlab/config.hpp"
+#include "pdlab/point_source.hpp"
 #include "pdlab/shapes.hpp"
 #include "pdlab/estimate.hpp"
 #include "pdlab/integrator.hpp"
@@ -60,13 +61,28 @@ int check_experiment(const CheckArgs& a) {
   else if (L)
     fmt::print("points:          {} (of a {} x {} lattice from ({:.6g}, {:.6g}) m, covering {:.6g} x {:.6g} m)\n", S.n(),
                L->nx, L->ny, L->x0, L->y0, L->length(), L->width());
-  else
+  else if (cfg.geometry.cloud) {
+    const SpacingSummary sp = summarize(*cfg.geometry.cloud);
+    fmt::print("points:          {} (from the {} file {}, on no lattice)\n", S.n(), cfg.geometry.shape, cfg.geometry.file);
+    fmt::print("spacing:         mean {:.6g} m (sqrt(area / points)); smallest {:.6g} m, largest {:.6g} m (sqrt of a point's "
+               "area); nearest neighbours {:.6g} to {:.6g} m\n", sp.mean_size, sp.min_size, sp.max_size, sp.min_nearest,
+               sp.max_nearest);
+    for (const PointSet& s : cfg.geometry.cloud->sets)
+      fmt::print("set:             {} ({}, {} points{})\n", s.name, s.dim == 2 ? "surface" : "curve", s.points.size(),
+                 s.dim == 1 ? fmt::format(", length {:.6g} m", s.length) : "");
+  } else
     fmt::print("points:          {}\n", S.n());
   const size_t pieces = count_pieces(S.points());
   fmt::print("body:            area covered {:.6g} m^2, {} piece{}\n", body_area(S.points()), pieces, pieces == 1 ? "" : "s");
   fmt::print("bonds:           {} intact pairs ({} directed, {} removed by pre-cracks)\n",
              (S.bonds().size() - S.disc().precrack_bonds()) / 2, S.bonds().size(), S.disc().precrack_bonds());
-  fmt::print("horizon:         {:.6g} m\n", S.horizon());
+  if (cfg.geometry.cloud)
+    fmt::print("horizon:         {:.6g} m{}\n", S.horizon(),
+               cfg.discretization.m ? fmt::format(" (m = {} x the mean spacing {:.6g} m)", *cfg.discretization.m, cfg.discretization.dx)
+                                    : fmt::format(" (given; {:.3g} x the mean spacing {:.6g} m)", S.horizon() / cfg.discretization.dx,
+                                                  cfg.discretization.dx));
+  else
+    fmt::print("horizon:         {:.6g} m\n", S.horizon());
   fmt::print("stable dt:       {:.6g} s (Silling & Askari 2005)\n", stable);
   fmt::print("dt:              {:.6g} s = {:.3f} x stable{}\n", dt, dt / stable,
              dt > stable && !cfg.time.allow_unstable ? "  -- REFUSED: above the stable estimate" : "");

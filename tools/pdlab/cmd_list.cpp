@@ -11,6 +11,7 @@
 
 #include "commands.hpp"
 #include "pdlab/config.hpp"
+#include "pdlab/point_source.hpp"
 #include "pdlab/estimate.hpp"
 #include "pdlab/integrator.hpp"
 #include "pdlab/plugin_loader.hpp"
@@ -41,7 +42,9 @@ struct ListRow {
 void add_to_row(ListRow& row, const ExperimentConfig& c) {
   const double dx = c.discretization.dx;
   double pts = std::max(1.0, std::round(c.geometry.length / dx)) * std::max(1.0, std::round(c.geometry.width / dx));
-  if (!c.geometry.plain()) {  // a shaped body: its shapes' areas (an estimate where they overlap)
+  if (c.geometry.cloud) {  // a mesh's or point file's own points
+    pts = static_cast<double>(c.geometry.cloud->size());
+  } else if (!c.geometry.plain()) {  // a shaped body: its shapes' areas (an estimate where they overlap)
     double area = make_shape(c.geometry.body, c.file)->area();
     for (const auto& [add, spec] : c.geometry.ops) area += (add ? 1 : -1) * make_shape(spec, c.file)->area();
     pts = std::clamp(std::round(area / (dx * dx)), 1.0, pts);

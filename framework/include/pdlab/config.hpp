@@ -3,6 +3,7 @@
 #pragma once
 #include <array>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -12,6 +13,8 @@
 #include "pdlab/params.hpp"
 
 namespace pdlab {
+
+struct PointCloud;  // point_source.hpp
 
 struct Box {
   double x0 = 0, y0 = 0, x1 = 0, y1 = 0;
@@ -102,6 +105,12 @@ struct ExperimentConfig {
     ShapeSpec body;                                 // the [geometry] shape
     std::vector<std::pair<bool, ShapeSpec>> ops;    // (add?, shape) of [[geometry.add]] / [[geometry.subtract]], in file order
     Box bounds;                                     // the body's bounding box [m] (the lattice is anchored at its corner)
+    // shape = "mesh" or "points": the file (as given, relative to the experiment file) and its
+    // points, read once with the experiment and renumbered along a Hilbert curve (cloud_neighbors.hpp);
+    // bounds is then the box their square cells (sides sqrt(area)) span. Null for a lattice body.
+    std::string file;
+    std::shared_ptr<const PointCloud> cloud;
+    bool from_points() const { return cloud != nullptr; }
     bool plain() const {
       const auto box = body.params.pair_lists.find("box");
       return shape == "rectangle" && ops.empty() && (box == body.params.pair_lists.end() || box->second.empty());
@@ -118,7 +127,7 @@ struct ExperimentConfig {
     int line = 0;
   };
   struct {
-    double dx = 0;
+    double dx = 0;       // a point set's (shape = "mesh" or "points"): its mean spacing sqrt(area / points)
     double horizon = 0;  // resolved: m * dx or as given
     std::optional<long> m;
     bool partial_volume = true;

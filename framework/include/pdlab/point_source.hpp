@@ -15,6 +15,7 @@ struct PointSet {
   std::string name;
   int dim = 2;                   // 2: a physical surface, 1: a physical curve
   std::vector<uint32_t> points;  // sorted, once each
+  double length = 0;             // a curve's length, the sum of its line elements' [m]; 0 for a surface
 };
 
 struct PointCloud {

@@ -67,15 +67,28 @@ size_t count_pieces(const Points& P);
 // The area the points cover: their volumes over the thickness [m^2].
 double body_area(const Points& P);
 
-// The named regions of the experiment ([[region]]), by name.
+struct PointSet;
+struct PointCloud;
+
+// The named regions of the experiment ([[region]]), by name, and the named sets of the body's
+// mesh or point file (a Gmsh physical group, a point file's region): as a region, a set is the
+// part of the plane nearer to one of its points than to any other point of the body, so it holds
+// exactly its own points.
 class Regions {
 public:
   explicit Regions(const ExperimentConfig& cfg);
   const Shape& get(const std::string& name) const;  // std::out_of_range when unknown
+  // The mesh's or point file's set of that name; nullptr for a [[region]] or an unknown name.
+  const PointSet* set(const std::string& name) const;
 
 private:
   std::vector<std::pair<std::string, std::unique_ptr<Shape>>> shapes_;
+  std::shared_ptr<const PointCloud> cloud_;
+  std::vector<std::pair<std::string, const PointSet*>> sets_;
 };
+
+// The shape of the region `name` (a [[region]], or a set as Regions describes); std::out_of_range when unknown.
+std::unique_ptr<Shape> region_shape(const ExperimentConfig& cfg, const std::string& name);
 
 // Points on the body's boundary (a lattice neighbour in one of the four axis directions is not a
 // point) that lie in `region`, and the length of the body's boundary inside the region [m].
