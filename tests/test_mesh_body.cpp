@@ -120,11 +120,11 @@ TEST_CASE("mesh bodies: a plane wave on a triangle mesh arrives within 2% of the
   register_builtin_plugins();
   // An 80 x 40 mm plate, a step traction over the bottom edge; arrival = the mean v_y of the points
   // within 10 mm of the middle of a row at depth y first reaching half the plateau
-  // sigma / (rho c) (test/plane_pulse.hpp). The rows at 8 and 18 mm are reached by the side
+  // sigma / (rho c) (test/plane_pulse.hpp). The rows at 8.5 and 18.5 mm are reached by the side
   // edges' release only after 30 mm of travel and by the top's reflection after 62 mm, both later
   // than the run's end at 1.3 x 18 mm of travel. Reference: the lattice plate of dx = 1 mm, m = 3.
   const double sigma = 1.0e6, E = 8.0e9, rho = 1000.0, c = std::sqrt(9 * E / (8 * rho));  // plane stress, nu = 1/3
-  const double plateau = sigma / (rho * c), depth[2] = {0.008, 0.018};
+  const double plateau = sigma / (rho * c), depth[2] = {0.0085, 0.0185};
   const std::string load = fmt::format("kind = \"traction\"\ntraction = [0.0, {}]\n", sigma);
   const auto arrivals = [&](const ExperimentConfig& cfg) {
     System sys(cfg);
@@ -218,7 +218,10 @@ TEST_CASE("mesh bodies: bad input gives one line naming the experiment file, the
   CHECK(contains(load_error(with("points", nan)), "expected a positive finite area"));
   const std::string twice = write("twice.csv", "x,y,area\n0,0,1e-6\n0,0,1e-6\n");
   CHECK(contains(load_error(with("points", twice)), "expected distinct points"));
-  const std::string good = write("good.csv", "x,y,area,region\n0,0,1e-6,left\n0.001,0,1e-6,right\n0.002,0,1e-6,right\n");
+  std::string rows = "x,y,area,region\n";  // 10 x 10 points of 1 mm, regions left and right
+  for (int j = 0; j < 10; ++j)
+    for (int i = 0; i < 10; ++i) rows += fmt::format("{},{},1e-6,{}\n", 0.0005 + 0.001 * i, 0.0005 + 0.001 * j, i < 5 ? "left" : "right");
+  const std::string good = write("good.csv", rows);
   // A region the file does not have; a spacing given for points that carry their own.
   CHECK(contains(load_error(with("points", good, "[[load]]\nkind = \"fixed\"\nregion = \"middle\"\n")),
                  "no [[region]] or set of"));
