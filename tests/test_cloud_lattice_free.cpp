@@ -1,12 +1,14 @@
 // The lattice's users on a point set on no lattice (Points::on_lattice false, spacing per point:
 // cloud_geometry.hpp): near points, pieces, boundary points, the body's edge, the crack tracker's
-// damage front and branching, the edge layer of the loads and their total force. Point sets built
-// by hand (a square grid and a jittered one, stored as clouds) and, in a build with Gmsh, a meshed
-// disk (tests/data/mesh/disk.geo). A square grid stored as a cloud must give what the lattice gives.
+// damage front and branching, the edge layer of the loads and their total force, and the
+// J-integral probe's disk on a body from a point file. Point sets built by hand (a square grid and
+// a jittered one, stored as clouds) and, in a build with Gmsh, a meshed disk
+// (tests/data/mesh/disk.geo). A square grid stored as a cloud must give what the lattice gives.
 #include <doctest/doctest.h>
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <numbers>
 #include <random>
 #include <set>
@@ -16,11 +18,15 @@
 #include "pdlab/cloud_geometry.hpp"
 #include "pdlab/config.hpp"
 #include "pdlab/cracks.hpp"
+#include "pdlab/integrator.hpp"
 #include "pdlab/load_helpers.hpp"
+#include "pdlab/observer.hpp"
 #include "pdlab/plugins.hpp"
 #include "pdlab/point_source.hpp"
 #include "pdlab/registry.hpp"
 #include "pdlab/shapes.hpp"
+#include "pdlab/system.hpp"
+#include "test_util.hpp"
 
 using namespace pdlab;
 
@@ -311,4 +317,121 @@ TEST_CASE("meshed disk: its rim elements are boundary points, no interior point 
     inside += !on_cloud_edge(P, I, (R - 3 * P.dx) * std::cos(t), (R - 3 * P.dx) * std::sin(t));  // three spacings in
   }
   CHECK(inside == 36);
+}
+
+namespace {
+
+// A 32 x 32 mm plate at 0.25 mm as a point file: the lattice's cell centres moved by up to a
+// tenth of a spacing (uniform), each with its cell's area; an edge crack from the left edge to
+// the centre, horizon 4 mean spacings (1 mm); J-integral probes around the tip.
+std::string k_field_plate(const std::string& geometry) {
+  return geometry + R"(
+[material]
+gradient = "homogeneous"
+E = 3.0e9
+rho = 1200.0
+G0 = 100.0
+[model]
+fracture = false
+rhs = "bond_based"
+[[crack]]
+from = [0.0, 0.016]
+to = [0.016, 0.016]
+[time]
+end = 1.0e-6
+dt = 1.0e-8
+[[probe]]
+name = "r7"
+kind = "j_integral"
+point = [0.016, 0.016]
+radius = 0.007
+[[probe]]
+name = "r12"
+kind = "j_integral"
+crack = 0
+radius = 0.012
+[[probe]]
+name = "inside"
+kind = "j_integral"
+point = [0.016, 0.016]
+radius = 0.016
+)";
+}
+
+struct JValue {
+  double J = 0, kinetic = 0;
+  bool valid = false;
+};
+
+// The Williams / Irwin mode-I field (as tests/test_j_integral.cpp: Anderson, Fracture Mechanics,
+// table 2.2, plane stress) of K about the tip (16, 16) mm imposed on every point, v = 0, and
+// every probe of the file sampled once.
+std::map<std::string, JValue> k_field_sample(const ExperimentConfig& cfg, double K, double E, double nu) {
+  System S(cfg);
+  const double mu = E / (2 * (1 + nu)), kappa = (3 - nu) / (1 + nu);
+  for (size_t i = 0; i < S.n(); ++i) {
+    const double x = S.points().x[i] - 0.016, y = S.points().y[i] - 0.016;
+    const double r = std::hypot(x, y), th = std::atan2(y, x);
+    const double a = K / (2 * mu) * std::sqrt(r / (2 * std::numbers::pi)) * (kappa - std::cos(th));
+    S.u()[2 * i] = a * std::cos(0.5 * th), S.u()[2 * i + 1] = a * std::sin(0.5 * th);
+    S.v()[2 * i] = S.v()[2 * i + 1] = 0;
+  }
+  auto integ = Registry<Integrator>::instance().find(cfg.time.integrator)->make(cfg.time.params);
+  RunOptions opt;
+  RunContext ctx(cfg, opt, S, *integ);
+  std::map<std::string, JValue> out;
+  for (const ProbeSpec& p : cfg.probes) {
+    auto probe = Registry<Probe>::instance().find(p.kind)->make(p.params);
+    probe->start(ctx);
+    nlohmann::json j;
+    probe->summarize(ctx, j);
+    JValue v;
+    v.valid = j.at("valid").get<bool>();
+    if (v.valid) v.J = j.at("J").get<double>(), v.kinetic = j.at("kinetic_terms").get<double>();
+    out[p.name] = v;
+  }
+  return out;
+}
+
+}  // namespace
+
+// Reference: J = K^2 / E (Irwin, plane stress). Tolerance, set before the first run: 5% for J's
+// static terms (J less the inertia term, as tests/test_j_integral.cpp explains) at each radius and
+// between the two radii, the lattice test's criterion, since the errors have the same sources (the
+// surface effect at the crack faces, of the order of the horizon over the radius; the discrete
+// stiffness, 1.9% low at m = 4 on the lattice); the jitter changes each point's stiffness by a few
+// percent at random, which the thousands of points of the disk average out. And within 3% of the
+// same plate on the lattice, whose errors the cloud shares. The disk check: a disk touching the
+// plate's edges is valid, one reaching 0.5 mm (two spacings) past them is not.
+TEST_CASE("j_integral on a cloud: the mode-I K-field on a jittered point file gives J = K^2 / E, as on the lattice") {
+  register_builtin_plugins();
+  test::TempDir dir("cloud_lattice_free", "j");
+  const Points P = cloud(128, 128, 0.1, 11);
+  std::string csv = "x,y,area\n";
+  for (size_t k = 0; k < P.n; ++k) csv += fmt::format("{:.17g},{:.17g},{:.17g}\n", P.x[k] * 0.5, P.y[k] * 0.5, 0.0625e-6);
+  test::write_text(dir / "plate.csv", csv);
+  const std::string points_geometry = "[experiment]\nname = \"j_cloud\"\n[geometry]\nshape = \"points\"\nfile = \"plate.csv\"\n"
+                                      "thickness = 0.001\n[discretization]\nm = 4\n";
+  const std::string lattice_geometry = "[experiment]\nname = \"j_lattice\"\n[geometry]\nlength = 0.032\nwidth = 0.032\n"
+                                       "thickness = 0.001\n[discretization]\ndx = 0.25e-3\nm = 4\n";
+  const double E = 3.0e9, K = 0.2e6, ref = K * K / E;
+  const ExperimentConfig cc = load_experiment_text(k_field_plate(points_geometry), (dir / "j.toml").string());
+  const auto c = k_field_sample(cc, K, E, 1.0 / 3.0);  // the bond-based 2D model's nu = 1/3
+  const auto l = k_field_sample(load_experiment_text(k_field_plate(lattice_geometry), (dir / "l.toml").string()), K, E, 1.0 / 3.0);
+  REQUIRE(c.at("r7").valid);
+  REQUIRE(c.at("r12").valid);
+  CHECK(c.at("inside").valid);
+  const auto stat = [](const JValue& v) { return v.J - v.kinetic; };
+  const auto rel = [](double a, double b) { return std::abs(a - b) / std::abs(b); };
+  MESSAGE(fmt::format("static terms: cloud J(7 mm) = {:.4f}, J(12 mm) = {:.4f}; lattice {:.4f}, {:.4f}; K^2/E = {:.4f} J/m^2",
+                      stat(c.at("r7")), stat(c.at("r12")), stat(l.at("r7")), stat(l.at("r12")), ref));
+  CHECK(rel(stat(c.at("r7")), ref) < 0.05);
+  CHECK(rel(stat(c.at("r12")), ref) < 0.05);
+  CHECK(rel(stat(c.at("r12")), stat(c.at("r7"))) < 0.05);
+  CHECK(rel(stat(c.at("r7")), stat(l.at("r7"))) < 0.03);
+  CHECK(rel(stat(c.at("r12")), stat(l.at("r12"))) < 0.03);
+  // A disk reaching 0.5 mm past the edge: invalid on the cloud (refused at set-up on the lattice).
+  const std::string out = k_field_plate(points_geometry) + "[[probe]]\nname = \"out\"\nkind = \"j_integral\"\n"
+                                                           "point = [0.016, 0.016]\nradius = 0.0165\n";
+  CHECK_FALSE(k_field_sample(load_experiment_text(out, (dir / "o.toml").string()), K, E, 1.0 / 3.0).at("out").valid);
 }
