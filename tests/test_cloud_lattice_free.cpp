@@ -25,6 +25,7 @@
 #include "pdlab/point_source.hpp"
 #include "pdlab/registry.hpp"
 #include "pdlab/shapes.hpp"
+#include "pdlab/simulation.hpp"
 #include "pdlab/system.hpp"
 #include "test_util.hpp"
 
@@ -434,4 +435,39 @@ TEST_CASE("j_integral on a cloud: the mode-I K-field on a jittered point file gi
   const std::string out = k_field_plate(points_geometry) + "[[probe]]\nname = \"out\"\nkind = \"j_integral\"\n"
                                                            "point = [0.016, 0.016]\nradius = 0.0165\n";
   CHECK_FALSE(k_field_sample(load_experiment_text(out, (dir / "o.toml").string()), K, E, 1.0 / 3.0).at("out").valid);
+}
+
+// Through a run (run_experiment) on a body from a triangle mesh (tests/data/mesh/plate_triangles.geo,
+// 80 x 40 mm, 1 mm triangles): the crack observer finds the edge crack's one tip (its mouth on the
+// edge) and the central crack's two, their lengths at t = 0 are the pre-cracks', and the J-integral
+// probe is valid around the tip and invalid on a disk leaving the plate by 3 mm.
+TEST_CASE("crack observer and J-integral probe through a run on a mesh body: tips, lengths, the disk check") {
+  if (!mesh_reader_available()) {
+    MESSAGE("built without Gmsh: skipped");
+    return;
+  }
+  register_builtin_plugins();
+  const std::string text = "[experiment]\nname = \"mesh_cracks\"\n[geometry]\nshape = \"mesh\"\nfile = \"" +
+                           std::string(PDLAB_TEST_DATA) + "/mesh/plate_triangles.geo\"\nthickness = 0.001\n"
+                           "[discretization]\nm = 3\n[material]\ngradient = \"homogeneous\"\nE = 3.0e9\nrho = 1200.0\n"
+                           "G0 = 100.0\n[model]\nfracture = true\n[time]\nend = 1.0e-7\ndt = 2.0e-8\n"
+                           "[[crack]]\nfrom = [0.0, 0.020]\nto = [0.020, 0.020]\n"
+                           "[[crack]]\nfrom = [0.050, 0.010]\nto = [0.060, 0.010]\n"
+                           "[[probe]]\nname = \"tip\"\nkind = \"j_integral\"\ncrack = 0\nradius = 0.008\n"
+                           "[[probe]]\nname = \"out\"\nkind = \"j_integral\"\npoint = [0.075, 0.030]\nradius = 0.008\n";
+  RunOptions opt;
+  opt.quiet = true, opt.plots = false;
+  const RunResult r = run_experiment(load_experiment_text(text, "mesh_cracks.toml"), opt);
+  REQUIRE(r.exit_code == kExitOk);
+  const nlohmann::json& c = r.summary.at("crack").at("cracks");
+  REQUIRE(c.size() == 2);
+  REQUIRE(c[0].at("tips").size() == 1);
+  CHECK(c[0]["tips"][0]["end"] == nlohmann::json({0.020, 0.020}));
+  CHECK(c[1].at("tips").size() == 2);
+  CHECK(c[0]["length"].get<double>() == doctest::Approx(0.020).epsilon(1e-12));
+  CHECK(c[1]["length"].get<double>() == doctest::Approx(0.010).epsilon(1e-12));
+  const nlohmann::json& p = r.summary.at("probes");
+  CHECK(p.at("tip").at("valid").get<bool>());
+  CHECK_FALSE(p.at("out").at("valid").get<bool>());
+  CHECK(test::contains(p["out"]["note"].get<std::string>(), "leaves the body"));
 }
