@@ -38,11 +38,15 @@ set_tests_properties(test_stress_intensity_slow PROPERTIES LABELS slow TIMEOUT 9
 pdlab_test(test_registry registry test_registry.cpp)
 pdlab_test(test_observers registry test_observers.cpp test_system.cpp)
 pdlab_test(test_comm mpi test_comm.cpp)
+# The lattice's users (crack tracking, shapes, loads, the J-integral probe) on point sets on no
+# lattice: clouds built by hand, a point file and, in a build with Gmsh, meshes (read through
+# libpdlab's mesh reader, whose Gmsh leaks on its own as test_point_source's note says).
+pdlab_test(test_cloud_lattice_free verification test_cloud_lattice_free.cpp)
+if(PDLAB_HAVE_GMSH)
+  set_property(TEST test_cloud_lattice_free APPEND PROPERTY ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan_gmsh.supp")
+endif()
 # Points not on one lattice: point files (HDF5 written by the test itself) and, in a build with
 # Gmsh, meshes (the test reads Gmsh's own mesh nodes to compute the chords' segments).
-# The lattice's users (crack tracking, shapes, loads) on point sets on no lattice: clouds built
-# by hand and, in a build with Gmsh, a meshed disk (read through libpdlab's mesh reader).
-pdlab_test(test_cloud_lattice_free verification test_cloud_lattice_free.cpp)
 pdlab_test(test_point_source verification test_point_source.cpp)
 target_link_libraries(test_point_source PRIVATE hdf5::hdf5)
 if(PDLAB_HAVE_GMSH)
