@@ -1,9 +1,10 @@
 // The lattice's users on a point set on no lattice (Points::on_lattice false, spacing per point:
 // cloud_geometry.hpp): near points, pieces, boundary points, the body's edge, the crack tracker's
 // damage front and branching, the edge layer of the loads and their total force, the J-integral
-// probe on a body from a point file, and the crack observer through a run on a mesh. Point sets built by hand (a square grid and
-// a jittered one, stored as clouds) and, in a build with Gmsh, a meshed disk
-// (tests/data/mesh/disk.geo). A square grid stored as a cloud must give what the lattice gives.
+// probe on a body from a point file, and the crack observer through a run on a mesh. Point sets
+// built by hand (a square grid and a jittered one, stored as clouds) and, in a build with Gmsh,
+// meshes (tests/data/mesh/disk.geo, plate_triangles.geo). A square grid stored as a cloud must
+// give what the lattice gives.
 #include <doctest/doctest.h>
 
 #include <algorithm>
