@@ -50,6 +50,11 @@ if(PDLAB_HAVE_GMSH)
   set_property(TEST test_point_source APPEND PROPERTY ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan_gmsh.supp")
 endif()
 
+# fields.h5 / fields.xmf of a point set on no lattice built by hand (and a lattice body's index
+# byte for byte), each file checked by tests/output/check_xdmf.py as well.
+pdlab_test(test_output output test_output.cpp)
+target_link_libraries(test_output PRIVATE hdf5::hdf5)
+target_compile_definitions(test_output PRIVATE PDLAB_TESTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 
 # Plugins (docs/plugins.md). Test plugin libraries, built like a researcher's: modules
 # linked to pdlab, hidden visibility. The good one (the out-of-tree example's source) sits alone

@@ -12,6 +12,7 @@
 #include <cstring>
 #include <filesystem>
 #include <stdexcept>
+#include <utility>
 
 #include <fmt/core.h>
 #include <hdf5.h>
@@ -126,6 +127,22 @@ static void write_lattice_attrs(hid_t f, const Points& P, bool full) {
   write_attr(f, "dx", H5T_NATIVE_DOUBLE, P.dx);
 }
 
+// A point set on no lattice (a mesh, a point file): the root says so with points_only = 1 and
+// carries dx, the mean spacing sqrt(area / n) (a length scale only); no lattice attribute. Each
+// point's size is in the datasets /spacing (h, the side of the square of its area) [m] and
+// /area [m^2] (points_area).
+static void write_points_only_attrs(hid_t f, const Points& P) {
+  write_attr(f, "points_only", H5T_NATIVE_INT, 1);
+  write_attr(f, "dx", H5T_NATIVE_DOUBLE, P.dx);
+}
+
+// Per point [first, first + count) of P: its spacing h [m] and its area, volume / thickness [m^2].
+static std::pair<std::vector<double>, std::vector<double>> points_size(const Points& P, size_t first, size_t count) {
+  std::vector<double> h(count), area(count);
+  for (size_t k = 0; k < count; ++k) h[k] = P.spacing(first + k), area[k] = P.vol[first + k] / P.thickness;
+  return {h, area};
+}
+
 // HDF5 1.10 closes every open file at exit; one whose write failed makes that close crash. Files
 // are closed explicitly here, so the exit handler is not needed (must precede any other call).
 static void no_hdf5_atexit() {
@@ -155,7 +172,7 @@ static void ensure_room(const std::string& path, uintmax_t bytes, size_t done) {
 }
 
 FieldWriter::FieldWriter(const std::string& dir, const Points& P, const std::string& stem)
-    : dir_(dir), stem_(stem), n_(P.n) {
+    : dir_(dir), stem_(stem), n_(P.n), points_only_(!P.on_lattice) {
   no_hdf5_atexit();
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors are reported by us, once
   const std::string path = dir + "/" + stem + ".h5";
@@ -165,19 +182,29 @@ FieldWriter::FieldWriter(const std::string& dir, const Points& P, const std::str
   std::vector<double> xy(2 * P.n);
   for (size_t i = 0; i < P.n; ++i) xy[2 * i] = P.x[i], xy[2 * i + 1] = P.y[i];
   write_dataset(f, "coordinates", xy.data(), P.n, 2, "m");
-  write_lattice_attrs(f, P, P.full_grid());
+  if (P.on_lattice) {
+    write_lattice_attrs(f, P, P.full_grid());
+  } else {
+    write_points_only_attrs(f, P);
+    const auto [h, area] = points_size(P, 0, P.n);
+    write_dataset(f, "spacing", h.data(), P.n, 1, "m");
+    write_dataset(f, "area", area.data(), P.n, 1, "m^2");
+  }
   check(H5Fflush(f, H5F_SCOPE_GLOBAL), "flush");
   write_xdmf();
 }
 
 FieldWriter::FieldWriter(const std::string& dir, const Points& P, const std::string& stem, const Reopen& ro)
-    : dir_(dir), stem_(stem), n_(P.n) {
+    : dir_(dir), stem_(stem), n_(P.n), points_only_(!P.on_lattice) {
   no_hdf5_atexit();
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   const std::string path = dir + "/" + stem + ".h5";
   hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
   if (f < 0) throw std::runtime_error(fmt::format("cannot reopen {} to resume (missing or damaged)", path));
   file_ = f;
+  // The index names /spacing for a point set on no lattice: the file must hold it.
+  if (points_only_ && H5Lexists(f, "spacing", H5P_DEFAULT) <= 0)
+    throw std::runtime_error(fmt::format("cannot resume: {} lacks /spacing (it was not written for this body)", path));
   for (size_t i = 0;; ++i) {
     const std::string g = fmt::format("snapshot_{:03d}", i);
     const htri_t there = H5Lexists(f, g.c_str(), H5P_DEFAULT);
@@ -246,15 +273,29 @@ void FieldWriter::write_snapshot(double t, const std::vector<FieldData>& fields)
 }
 
 using SnapIndex = std::vector<std::tuple<double, std::string, std::vector<std::pair<std::string, int>>>>;
-static void write_xdmf_index(const std::string& dir_, const std::string& stem_, size_t n_, const SnapIndex& snaps);
+static void write_xdmf_index(const std::string& dir_, const std::string& stem_, size_t n_, const SnapIndex& snaps,
+                             bool points_only);
 
 void FieldWriter::write_xdmf() const {
   SnapIndex idx;
   for (const auto& s : snaps_) idx.emplace_back(s.t, s.group, s.fields);
-  write_xdmf_index(dir_, stem_, n_, idx);
+  write_xdmf_index(dir_, stem_, n_, idx, points_only_);
 }
 
-static void write_xdmf_index(const std::string& dir_, const std::string& stem_, size_t n_, const SnapIndex& snaps_) {
+// One Attribute of a grid: `comps` components per point (1: Scalar, 3: Vector) read from the
+// dataset at `path` of the HDF5 file.
+static std::string xdmf_attribute(const std::string& name, int comps, size_t n, const std::string& stem, const std::string& path) {
+  std::string x = fmt::format("    <Attribute Name=\"{}\" AttributeType=\"{}\" Center=\"Node\">\n", name,
+                              comps == 1 ? "Scalar" : comps == 3 ? "Vector" : "Matrix");
+  x += fmt::format("     <DataItem Dimensions=\"{}{}\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">{}.h5:{}</DataItem>\n", n,
+                   comps == 1 ? "" : fmt::format(" {}", comps), stem, path);
+  return x + "    </Attribute>\n";
+}
+
+// A point set on no lattice adds each point's spacing (/spacing) to every grid, so that ParaView
+// can size the points (a Glyph scaled by it).
+static void write_xdmf_index(const std::string& dir_, const std::string& stem_, size_t n_, const SnapIndex& snaps_,
+                             bool points_only) {
   std::string x;
   x += "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n";
   x += "<Xdmf Version=\"3.0\">\n <Domain>\n";
@@ -266,13 +307,8 @@ static void write_xdmf_index(const std::string& dir_, const std::string& stem_, 
     x += "    <Geometry GeometryType=\"XY\">\n";
     x += fmt::format("     <DataItem Dimensions=\"{} 2\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">{}.h5:/coordinates</DataItem>\n", n_, stem_);
     x += "    </Geometry>\n";
-    for (const auto& [name, comps] : fields) {
-      x += fmt::format("    <Attribute Name=\"{}\" AttributeType=\"{}\" Center=\"Node\">\n", name,
-                       comps == 1 ? "Scalar" : comps == 3 ? "Vector" : "Matrix");
-      x += fmt::format("     <DataItem Dimensions=\"{}{}\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">{}.h5:/{}/{}</DataItem>\n",
-                       n_, comps == 1 ? "" : fmt::format(" {}", comps), stem_, group, name);
-      x += "    </Attribute>\n";
-    }
+    for (const auto& [name, comps] : fields) x += xdmf_attribute(name, comps, n_, stem_, "/" + group + "/" + name);
+    if (points_only) x += xdmf_attribute("spacing", 1, n_, stem_, "/spacing");
     x += "   </Grid>\n";
   }
   x += "  </Grid>\n </Domain>\n</Xdmf>\n";
@@ -314,25 +350,37 @@ static void write_rows(hid_t file, const std::string& name, const double* data, 
 }
 
 PartFieldWriter::PartFieldWriter(const std::string& dir, const Points& P, const Decomposition& d, const std::string& stem)
-    : dir_(dir), stem_(stem), path_(dir + "/" + stem + ".h5"), d_(d), n_(d.row_first.back()) {
+    : dir_(dir), stem_(stem), path_(dir + "/" + stem + ".h5"), d_(d), n_(d.row_first.back()), points_only_(!P.on_lattice) {
   no_hdf5_atexit();
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   if (comm::root()) {
     hid_t f = H5Fcreate(path_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
     if (f < 0) throw std::runtime_error(fmt::format("cannot create {}", path_));
     create_dataset(f, "coordinates", n_, 2, "m");
-    write_lattice_attrs(f, P, n_ == static_cast<size_t>(P.nx) * static_cast<size_t>(P.ny));
+    if (points_only_) {
+      write_points_only_attrs(f, P);
+      create_dataset(f, "spacing", n_, 1, "m");
+      create_dataset(f, "area", n_, 1, "m^2");
+    } else {
+      write_lattice_attrs(f, P, n_ == static_cast<size_t>(P.nx) * static_cast<size_t>(P.ny));
+    }
     check(H5Fclose(f), "close");
   }
   std::vector<double> xy(2 * d.owned());
   for (size_t i = d.owned_begin; i < d.owned_end; ++i) xy[2 * (i - d.owned_begin)] = P.x[i], xy[2 * (i - d.owned_begin) + 1] = P.y[i];
-  in_turn([&](long f) { write_rows(f, "coordinates", xy.data(), d.first + d.owned_begin, d.owned(), 2); });
-  if (comm::root()) write_xdmf_index(dir_, stem_, n_, snaps_);
+  const auto size = points_size(P, d.owned_begin, points_only_ ? d.owned() : 0);  // h, area of the owned points
+  in_turn([&](long f) {
+    write_rows(f, "coordinates", xy.data(), d.first + d.owned_begin, d.owned(), 2);
+    if (!points_only_) return;
+    write_rows(f, "spacing", size.first.data(), d.first + d.owned_begin, d.owned(), 1);
+    write_rows(f, "area", size.second.data(), d.first + d.owned_begin, d.owned(), 1);
+  });
+  if (comm::root()) write_xdmf_index(dir_, stem_, n_, snaps_, points_only_);
 }
 
-PartFieldWriter::PartFieldWriter(const std::string& dir, const Points& /*P*/, const Decomposition& d, const std::string& stem,
+PartFieldWriter::PartFieldWriter(const std::string& dir, const Points& P, const Decomposition& d, const std::string& stem,
                                  const FieldWriter::Reopen& ro)
-    : dir_(dir), stem_(stem), path_(dir + "/" + stem + ".h5"), d_(d), n_(d.row_first.back()) {
+    : dir_(dir), stem_(stem), path_(dir + "/" + stem + ".h5"), d_(d), n_(d.row_first.back()), points_only_(!P.on_lattice) {
   no_hdf5_atexit();
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   for (size_t i = 0; i < ro.times.size(); ++i) snaps_.emplace_back(ro.times[i], fmt::format("snapshot_{:03d}", i), ro.fields);
@@ -340,7 +388,7 @@ PartFieldWriter::PartFieldWriter(const std::string& dir, const Points& /*P*/, co
   if (comm::root()) {
     try {
       cut_back(ro.times.size());
-      write_xdmf_index(dir_, stem_, n_, snaps_);
+      write_xdmf_index(dir_, stem_, n_, snaps_, points_only_);
     } catch (const std::exception& e) {
       error = e.what();
     }
@@ -353,6 +401,8 @@ void PartFieldWriter::cut_back(size_t keep) const {
   hid_t f = H5Fopen(path_.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
   if (f < 0) throw std::runtime_error(fmt::format("cannot reopen {} to resume (missing or damaged)", path_));
   try {
+    if (points_only_ && H5Lexists(f, "spacing", H5P_DEFAULT) <= 0)
+      throw std::runtime_error(fmt::format("cannot resume: {} lacks /spacing (it was not written for this body)", path_));
     for (size_t i = 0;; ++i) {
       const std::string g = fmt::format("snapshot_{:03d}", i);
       const htri_t there = H5Lexists(f, g.c_str(), H5P_DEFAULT);
@@ -405,7 +455,7 @@ void PartFieldWriter::write_snapshot(double t, const std::vector<FieldData>& fie
                  d_.first + d_.owned_begin, d_.owned(), fd.components);
   });
   snaps_.emplace_back(t, group, names);
-  if (comm::root()) write_xdmf_index(dir_, stem_, n_, snaps_);
+  if (comm::root()) write_xdmf_index(dir_, stem_, n_, snaps_, points_only_);
 }
 
 }  // namespace pdlab

@@ -295,6 +295,8 @@ private:
       const Points& G = S.grid();
       s["grid"] = {{"lattice", {L->nx, L->ny}}, {"origin", {L->x0, L->y0}}, {"dx", L->dx},
                    {"covers", {L->length(), L->width()}}, {"area", body_area(G)}, {"pieces", count_pieces(G)}};
+    } else {  // points on no lattice (a mesh, a point file): their spacing and the area they cover
+      s["grid"] = points_grid(S.grid());
     }
     s["horizon"] = S.horizon();
     const size_t directed = S.total_directed_bonds();
@@ -319,6 +321,13 @@ private:
     for (const Observer* o : c.observers) o->summarize(c, s);
     s["assumptions"] = cfg_.experiment.assumptions;
     return s;
+  }
+
+  // summary.json's grid of a point set on no lattice: lattice null; the spacing h of its points
+  // (point_spacing: mean sqrt(area / n), min, max) [m]; the area they cover (volumes / thickness) [m^2].
+  static nlohmann::json points_grid(const Points& G) {
+    const PointSpacing h = point_spacing(G);
+    return {{"lattice", nullptr}, {"spacing", {{"mean", h.mean}, {"min", h.min}, {"max", h.max}}}, {"area", body_area(G)}};
   }
 
   // A decomposed run's halo: bytes received per exchange (all ranks), and the wall time spent in

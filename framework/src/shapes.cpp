@@ -162,6 +162,13 @@ double body_area(const Points& P) {
   return v / P.thickness;
 }
 
+PointSpacing point_spacing(const Points& P) {
+  if (P.n == 0) return {};
+  PointSpacing s{std::sqrt(body_area(P) / static_cast<double>(P.n)), P.spacing(0), P.spacing(0)};
+  for (size_t k = 1; k < P.n; ++k) s.min = std::min(s.min, P.spacing(k)), s.max = std::max(s.max, P.spacing(k));
+  return s;
+}
+
 Regions::Regions(const ExperimentConfig& cfg) {
   for (const auto& r : cfg.regions) shapes_.emplace_back(r.name, make_shape(r.shape, cfg.file));
 }

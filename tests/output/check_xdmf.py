@@ -8,13 +8,18 @@ grid per snapshot group, each with its time; a Polyvertex topology of n points; 
 from /coordinates (n, 2); every dataset of the group as an Attribute with Center="Node", a
 Scalar for an (n,) dataset and a Vector for an (n, 3) one (ParaView's WarpByVector and glyph
 filters accept nothing else), whose DataItem points at that dataset with its dimensions; and a
-`unit` attribute on every dataset. Exit 0 when all hold, 1 with one line per failure.
+`unit` attribute on every dataset. Points on a lattice: n = nx * ny on the full grid, at most
+lattice_nx * lattice_ny on a shaped body. Points on no lattice (points_only = 1: a mesh, a point
+file): no lattice attribute, dx > 0, /spacing (n,) [m] and /area (n,) [m^2] positive and finite,
+and every grid has one more Scalar attribute, `spacing`, reading /spacing. Exit 0 when all hold,
+1 with one line per failure.
 """
 import os
 import sys
 import xml.etree.ElementTree as ET
 
 import h5py
+import numpy as np
 
 run = sys.argv[1]
 h5_path, xmf_path = os.path.join(run, "fields.h5"), os.path.join(run, "fields.xmf")
@@ -43,7 +48,23 @@ with h5py.File(h5_path, "r") as f:
     coords = f["coordinates"]
     n = coords.shape[0]
     expect(coords.shape == (n, 2), f"/coordinates has shape {coords.shape}, not (n, 2)")
-    expect(n == int(f.attrs["nx"]) * int(f.attrs["ny"]), "/coordinates: n != nx * ny")
+    points_only = bool(int(f.attrs.get("points_only", 0)))
+    lattice_attrs = [a for a in ("nx", "ny", "lattice_nx", "lattice_ny", "x0", "y0") if a in f.attrs]
+    if points_only:
+        expect(not lattice_attrs, f"points on no lattice, yet lattice attributes {lattice_attrs}")
+        expect(float(f.attrs.get("dx", 0)) > 0, "points on no lattice: no positive dx (the mean spacing)")
+        for name, unit in (("spacing", "m"), ("area", "m^2")):
+            ds = f.get(name)
+            expect(ds is not None and ds.shape == (n,), f"points on no lattice: /{name} is not ({n},)")
+            if ds is not None:
+                v = np.asarray(ds)
+                expect(bool(np.all(np.isfinite(v) & (v > 0))), f"/{name}: not every value positive and finite")
+                expect(ds.attrs.get("unit", b"").decode() == unit, f"/{name}: unit is not {unit}")
+    elif "nx" in f.attrs:
+        expect(n == int(f.attrs["nx"]) * int(f.attrs["ny"]), "/coordinates: n != nx * ny")
+    else:
+        expect("lattice_nx" in f.attrs and n <= int(f.attrs["lattice_nx"]) * int(f.attrs["lattice_ny"]),
+               "/coordinates: neither nx, ny nor lattice_nx, lattice_ny holding n points")
     groups = sorted(k for k in f if k.startswith("snapshot_"))
     collection = root.find("Domain/Grid")
     expect(collection is not None and collection.get("GridType") == "Collection"
@@ -67,6 +88,12 @@ with h5py.File(h5_path, "r") as f:
             file, path, dims = item(geo, f"{name} Geometry")
             expect((file, path, dims) == ("fields.h5", "/coordinates", (n, 2)), f"{name}: Geometry reads {file}:{path} {dims}")
         attrs = {a.get("Name"): a for a in g.findall("Attribute")}
+        if points_only:  # each point's spacing, from the root's /spacing
+            a = attrs.pop("spacing", None)
+            expect(a is not None and a.get("AttributeType") == "Scalar" and a.get("Center") == "Node",
+                   f"{name}: no Scalar Node attribute spacing (points on no lattice)")
+            if a is not None:
+                expect(item(a, f"{name}/spacing") == ("fields.h5", "/spacing", (n,)), f"{name}/spacing: does not read fields.h5:/spacing ({n},)")
         expect(sorted(attrs) == sorted(h.keys()), f"{name}: attributes {sorted(attrs)} != datasets {sorted(h.keys())}")
         for field, ds in h.items():
             expect("unit" in ds.attrs, f"{name}/{field}: no unit attribute")
@@ -87,5 +114,5 @@ with h5py.File(h5_path, "r") as f:
 for e in errors:
     print("FAIL", e)
 if not errors:
-    print(f"fields.xmf matches fields.h5: {len(groups)} snapshots of {n} points")
+    print(f"fields.xmf matches fields.h5: {len(groups)} snapshots of {n} points{' (on no lattice)' if points_only else ''}")
 sys.exit(1 if errors else 0)

@@ -4,6 +4,9 @@
 // x fastest (on the full grid point i is column i % nx, row i / nx); one group
 // /snapshot_NNN per snapshot with attribute time [s] and one dataset per requested field
 // (fields.hpp: scalars n, vectors n x 3 with z = 0), each with a string attribute `unit`.
+// A point set on no lattice (Points::on_lattice false: a mesh, a point file) has no lattice
+// attribute but points_only = 1 and dx (its mean spacing), and per point /spacing [m] and
+// /area [m^2], which fields.xmf adds to every snapshot as the attribute `spacing`.
 // The file is flushed after every snapshot and the XDMF rewritten atomically, so both are
 // valid at every instant.
 #pragma once
@@ -47,6 +50,7 @@ private:
   void write_xdmf() const;
   std::string dir_, stem_;
   size_t n_;
+  bool points_only_ = false;  // on no lattice: /spacing, /area and the index's spacing attribute
   long file_ = -1;
   struct Snap {
     double t;
@@ -79,6 +83,7 @@ private:
   std::string dir_, stem_, path_;
   Decomposition d_;
   size_t n_;  // points of the whole plate
+  bool points_only_ = false;
   std::vector<std::tuple<double, std::string, std::vector<std::pair<std::string, int>>>> snaps_;
 };
 

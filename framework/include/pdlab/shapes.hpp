@@ -66,6 +66,12 @@ void build_lattice(const ExperimentConfig& cfg, Points& P);
 size_t count_pieces(const Points& P);
 // The area the points cover: their volumes over the thickness [m^2].
 double body_area(const Points& P);
+// The points' spacing h (Points::spacing) [m]: mean sqrt(area / n), the dx of a lattice with as
+// many points, and the smallest and largest h. All 0 for no point.
+struct PointSpacing {
+  double mean = 0, min = 0, max = 0;
+};
+PointSpacing point_spacing(const Points& P);
 
 // The named regions of the experiment ([[region]]), by name.
 class Regions {
