@@ -55,6 +55,12 @@ endif()
 pdlab_test(test_output output test_output.cpp)
 target_link_libraries(test_output PRIVATE hdf5::hdf5)
 target_compile_definitions(test_output PRIVATE PDLAB_TESTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+# The pictures of points on no lattice (tools/pdlab_io.py, tools/plot_fields.py) on a fields.h5
+# the test writes itself: a jittered point set with a hole, its triangulation's masked triangles.
+add_test(NAME output_point_pictures
+         COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/output/test_point_pictures.py
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(output_point_pictures PROPERTIES LABELS output TIMEOUT 120)
 
 # Plugins (docs/plugins.md). Test plugin libraries, built like a researcher's: modules
 # linked to pdlab, hidden visibility. The good one (the out-of-tree example's source) sits alone

@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """Draw the pictures of a pdlab run: every scalar field at every snapshot (damage, strain energy
 density, ...; axes in mm, colour bar with the unit stored in fields.h5, like the paper's figs.
-14-17; material fields once), the crack length and speed against time from history.csv, and for
+14-17; material fields once; points on no lattice, from a mesh or a point file, as their
+triangulation with holes and notches blank: tools/pdlab_io.py's draw), the crack length and speed against time from history.csv, and for
 every J-integral probe its J(t) and K(t) (history.csv's probe_<name>_J and _K) beside the G0 at
 the probe's centre and the crack's initiation time (summary.json). Reads OUT/fields.h5,
 OUT/history.csv and OUT/summary.json, writes OUT/*.png.
@@ -44,8 +45,9 @@ def field_maps(out, quiet):
         return []
     written = []
     with h5py.File(path, "r") as f:
-        _, box = pdlab_io.lattice_image(f, np.zeros(len(f["coordinates"])))
-        extent = [v * 1e3 for v in box]
+        # Points on no lattice (a mesh, a point file) are triangulated once for every picture.
+        tri = None if pdlab_io.on_lattice(f) else pdlab_io.point_triangles(np.asarray(f["coordinates"]), pdlab_io.point_spacing(f))
+        _, box = pdlab_io.field_picture(f, np.zeros(len(f["coordinates"])), tri)
         aspect_h = max(2.2, 7.5 * (box[3] - box[2]) / (box[1] - box[0]) + 1.0)
         drawn_static = set()
         for name in sorted(k for k in f.keys() if k.startswith("snapshot_")):
@@ -58,12 +60,11 @@ def field_maps(out, quiet):
                     drawn_static.add(field)
                 title, lim = TITLES.get(field, field), FIXED_RANGE.get(field)
                 unit = f"{field} [{unit_label(g[field])}]"
-                img, _ = pdlab_io.lattice_image(f, g[field])  # blank (NaN) where the body has no point
+                img, _ = pdlab_io.field_picture(f, g[field], tri)  # blank where the body has no point
                 fig, ax = plt.subplots(figsize=(8.0, aspect_h))
                 lo = 0.0 if field not in STATIC else float(np.nanmin(img))
                 vmin, vmax = lim if lim else (lo, max(float(np.nanpercentile(img, 99.5)), lo + 1e-30))
-                im = ax.imshow(img, origin="lower", extent=extent, cmap="jet", vmin=vmin, vmax=vmax,
-                               interpolation="nearest")
+                im = pdlab_io.draw(ax, img, box, scale=1e3, cmap="jet", vmin=vmin, vmax=vmax)
                 ax.set_xlabel("x [mm]")
                 ax.set_ylabel("y [mm]")
                 ax.set_title(f"{title}, t = {t * 1e6:.1f} $\\mu$s")

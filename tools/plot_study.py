@@ -32,12 +32,13 @@ FIELDS = {
 def snapshots(path, field="damage"):
     out = {}
     with h5py.File(path, "r") as f:
-        box = pdlab_io.lattice_image(f, np.zeros(len(f["coordinates"])))[1]
+        tri = None if pdlab_io.on_lattice(f) else pdlab_io.point_triangles(np.asarray(f["coordinates"]), pdlab_io.point_spacing(f))
+        box = pdlab_io.field_picture(f, np.zeros(len(f["coordinates"])), tri)[1]
         for name in f:
             if name.startswith("snapshot_") and field in f[name]:
                 t = round(float(f[name].attrs["time"]) * 1e6, 3)
-                out[t] = pdlab_io.lattice_image(f, f[name][field])[0]  # NaN where the body has no point
-    return out, [v * 1e3 for v in box]
+                out[t] = pdlab_io.field_picture(f, f[name][field], tri)[0]  # blank where the body has no point
+    return out, box
 
 
 def panels(root, variants, quiet, field="damage"):
@@ -59,7 +60,7 @@ def panels(root, variants, quiet, field="damage"):
         for ax, v in zip(axes[:, 0], vs):
             img, ext = data[v][0][t], data[v][1]
             lo, hi = scale if scale else (0.0, max(float(np.percentile(img, 99.5)), 1e-30))
-            im = ax.imshow(img, origin="lower", extent=ext, cmap="jet", vmin=lo, vmax=hi, interpolation="nearest")
+            im = pdlab_io.draw(ax, img, ext, scale=1e3, cmap="jet", vmin=lo, vmax=hi)
             ax.set_title(f"{v}, t = {t:.1f} $\\mu$s", fontsize=10)
             ax.set_ylabel("y [mm]")
             if not scale:

@@ -297,6 +297,20 @@ def grid_table(results):
     return md + [""]
 
 
+def points_cell(s):
+    """A variant's points for the report: with its grid (nx x ny, dx), its lattice (a shaped body)
+    or, for points on no lattice (a mesh, a point file), the range of their spacing."""
+    g = s.get("grid") if s else None
+    if not g:
+        return "-"
+    if "nx" in g:
+        return f"{s['points']} ({g['nx']} x {g['ny']}, {g['dx'] * 1e3:.4g} mm)"
+    if g.get("lattice"):
+        return f"{s['points']} (lattice {g['lattice'][0]} x {g['lattice'][1]}, {g['dx'] * 1e3:.4g} mm)"
+    h = g["spacing"]
+    return f"{s['points']} (no lattice, spacing {h['min'] * 1e3:.3g} to {h['max'] * 1e3:.3g} mm)"
+
+
 def write_report(args, results, report_dir, total_wall):
     fig_root = os.path.join(report_dir, "figures")
     os.makedirs(fig_root, exist_ok=True)
@@ -317,8 +331,7 @@ def write_report(args, results, report_dir, total_wall):
         for vname, s, _ in rows:
             crack = s.get("crack") or {}
             spd = crack.get("max_speed")
-            g = s.get("grid")
-            pts = "-" if not g else f"{s['points']} ({g['nx']} x {g['ny']}, {g['dx'] * 1e3:.4g} mm)"
+            pts = points_cell(s)
             md.append(f"| {vname} | {pts} | {s.get('steps', '-')} | {us(first_arrival(s))} | "
                       f"{us(crack.get('initiation_time'))} | {mm(crack.get('length'))} | "
                       f"{'-' if spd is None else f'{spd:.0f}'} | {s.get('wall_time_s', 0):.1f} | {s.get('status', 'missing')} |")

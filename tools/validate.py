@@ -639,7 +639,7 @@ def draw_damage(ax, data, run, variant):
     if snap is None:
         return None
     img, extent, t = snap
-    ax.imshow(img, origin="lower", extent=[e * 1e3 for e in extent], cmap="jet", vmin=0, vmax=1, interpolation="nearest")
+    pdlab_io.draw(ax, img, extent, scale=1e3, cmap="jet", vmin=0, vmax=1)
     return t
 
 
