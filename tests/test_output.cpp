@@ -142,6 +142,32 @@ TEST_CASE("output: a point set on no lattice writes its points' spacing and area
   }
 }
 
+TEST_CASE("output: the writer of a decomposed body writes the same files for points on no lattice (one rank)") {
+  TempDir tmp("output", "part");
+  const Points P = jittered_points_with_hole();
+  std::vector<double> D(P.n);
+  for (size_t i = 0; i < P.n; ++i) D[i] = P.y[i] / 8e-3;
+  Decomposition d;  // one rank holding and owning every point
+  d.row_first = {0, P.n}, d.row_start = {0, 1}, d.held = P.n, d.owned_end = P.n;
+  fs::create_directories(tmp / "whole");
+  fs::create_directories(tmp / "part");
+  FieldWriter((tmp / "whole").string(), P).write_snapshot(2e-6, {{"damage", 1, D.data(), "1"}});
+  PartFieldWriter((tmp / "part").string(), P, d).write_snapshot(2e-6, {{"damage", 1, D.data(), "1"}});
+  CHECK(read_text(tmp / "part" / "fields.xmf") == read_text(tmp / "whole" / "fields.xmf"));
+  for (const char* name : {"coordinates", "spacing", "area", "snapshot_000/damage"}) {
+    CAPTURE(name);
+    const hid_t a = H5Fopen((tmp / "whole" / "fields.h5").c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    const hid_t b = H5Fopen((tmp / "part" / "fields.h5").c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    const auto va = read_dataset(a, name), vb = read_dataset(b, name);
+    CHECK(read_attr<int>(b, "points_only", H5T_NATIVE_INT) == 1);
+    CHECK_FALSE(has_attr(b, "lattice_nx"));
+    H5Fclose(a), H5Fclose(b);
+    CHECK(!va.first.empty());
+    CHECK(va == vb);
+  }
+  CHECK(check_xdmf(tmp / "part") == 0);
+}
+
 TEST_CASE("output: a lattice body's fields.xmf is the one it always was, and its file has no point sizes") {
   TempDir tmp("output", "lattice");
   Points P;

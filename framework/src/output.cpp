@@ -130,7 +130,7 @@ static void write_lattice_attrs(hid_t f, const Points& P, bool full) {
 // A point set on no lattice (a mesh, a point file): the root says so with points_only = 1 and
 // carries dx, the mean spacing sqrt(area / n) (a length scale only); no lattice attribute. Each
 // point's size is in the datasets /spacing (h, the side of the square of its area) [m] and
-// /area [m^2] (points_area).
+// /area [m^2] (points_size).
 static void write_points_only_attrs(hid_t f, const Points& P) {
   write_attr(f, "points_only", H5T_NATIVE_INT, 1);
   write_attr(f, "dx", H5T_NATIVE_DOUBLE, P.dx);
