@@ -222,7 +222,7 @@ endif()
 # The Python package (python/, docs/python.md): pytest under Debian's interpreter, one ctest test
 # per file, with this build's package first on the path.
 if(PDLAB_BUILD_PYTHON)
-  foreach(area experiment sweep plugins)
+  foreach(area experiment sweep plugins results)
     add_test(NAME python_${area}
              COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python/test_${area}.py
              WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})

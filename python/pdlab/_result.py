@@ -13,23 +13,38 @@ _UNIT = re.compile(r"^(.*?)\s*\[([^\]]*)\]$")
 class Result:
     """What a run gives: `summary` (summary.json as a dict), `history` (a numpy array per column
     of history.csv, NaN where the file's cell is empty), `history_units`, `coordinates` ((n, 2)
-    point positions [m]), `snapshot_times` and `field(name, t)`; `out` is the run folder or None."""
+    point positions [m]), `spacing` ((n,) each point's spacing h [m]: dx on a lattice), `area`
+    ((n,) each point's area [m^2]; None for a lattice run read back from its folder, whose
+    fields.h5 holds no areas), `on_lattice`, `snapshot_times` and `field(name, t)`; `out` is the
+    run folder or None."""
 
-    def __init__(self, summary, history, history_units, coordinates, snapshots, out=None):
+    def __init__(self, summary, history, history_units, coordinates, snapshots, out=None, spacing=None, area=None):
         self.summary = summary
         self.history = history
         self.history_units = history_units
         self.coordinates = coordinates
         self._snapshots = snapshots  # [(t, {field: array})]
         self.out = out
+        self.spacing = spacing
+        self.area = area
 
     @classmethod
     def _from_raw(cls, raw, out=None):
         cols = list(raw["history_columns"])
         rows = raw["history"]
         history = {c: np.ascontiguousarray(rows[:, k]) for k, c in enumerate(cols)}
+        spacing, area = raw.get("spacing"), raw.get("area")
         return cls(raw["summary"], history, dict(zip(cols, raw["history_units"])), raw["coordinates"],
-                   [(t, dict(f)) for t, f in raw["snapshots"]], out)
+                   [(t, dict(f)) for t, f in raw["snapshots"]], out,
+                   spacing=spacing if spacing is not None and len(spacing) else None,
+                   area=area if area is not None and len(area) else None)
+
+    @property
+    def on_lattice(self):
+        """False for a body whose points lie on no lattice (a mesh, a point file: summary.json's
+        grid.lattice is null), True otherwise."""
+        grid = self.summary.get("grid")
+        return not (isinstance(grid, dict) and "lattice" in grid and grid["lattice"] is None)
 
     @property
     def status(self):
@@ -102,14 +117,20 @@ def _history(path):
 
 
 def _fields(path):
+    """(coordinates, snapshots, spacing, area) of a fields.h5: a point set on no lattice has its
+    /spacing and /area; on a lattice every point's spacing is dx and the file holds no areas."""
     if not os.path.exists(path):
-        return np.zeros((0, 2)), []
+        return np.zeros((0, 2)), [], None, None
     import h5py
     with h5py.File(path, "r") as f:
         coords = np.array(f["coordinates"])
         groups = sorted(g for g in f if g.startswith("snapshot_"))
         snaps = [(float(f[g].attrs["time"]), {k: np.array(f[g][k]) for k in f[g]}) for g in groups]
-    return coords, snaps
+        if "spacing" in f:
+            spacing, area = np.array(f["spacing"]), np.array(f["area"])
+        else:
+            spacing, area = np.full(len(coords), float(f.attrs["dx"])), None
+    return coords, snaps, spacing, area
 
 
 def load(out):
@@ -117,5 +138,5 @@ def load(out):
     with open(os.path.join(out, "summary.json")) as fh:
         summary = json.load(fh)
     history, units = _history(os.path.join(out, "history.csv"))
-    coords, snaps = _fields(os.path.join(out, "fields.h5"))
-    return Result(summary, history, units, coords, snaps, out=str(out))
+    coords, snaps, spacing, area = _fields(os.path.join(out, "fields.h5"))
+    return Result(summary, history, units, coords, snaps, out=str(out), spacing=spacing, area=area)

@@ -59,7 +59,8 @@ pyb::dict check(const ExperimentConfig& cfg, int threads) {
   int nx = 0, ny = 0;
   double dx = 0, horizon = 0, area = 0;
   size_t pieces = 1;
-  bool full = true;
+  bool full = true, lattice = true;
+  PointSpacing spacing;
   {
     pyb::gil_scoped_release nogil;  // a Python gradient law or bond rule takes the GIL itself
     const System S(cfg);
@@ -67,9 +68,13 @@ pyb::dict check(const ExperimentConfig& cfg, int threads) {
     dt = cfg.time.dt ? *cfg.time.dt : *cfg.time.safety * stable;
     steps = fixed_step_count(stop_times(cfg, dt), dt);
     n = S.n(), directed = S.bonds().size(), precrack = S.disc().precrack_bonds();
-    const Lattice& L = *S.disc().lattice();  // every body today lies on one (model.hpp)
-    nx = L.nx, ny = L.ny, dx = L.dx, horizon = S.horizon();
-    full = L.full, area = body_area(S.points()), pieces = count_pieces(S.points());
+    horizon = S.horizon(), area = body_area(S.points());
+    if (const auto& L = S.disc().lattice()) {
+      nx = L->nx, ny = L->ny, dx = L->dx;
+      full = L->full, pieces = count_pieces(S.points());
+    } else {  // points on no lattice (a mesh, a point file)
+      lattice = false, spacing = point_spacing(S.points());
+    }
     est = estimated_seconds(cfg, static_cast<double>(steps) * static_cast<double>(directed), omp_get_max_threads());
   }
   if (cfg.time.dt && dt > stable && !cfg.time.allow_unstable)
@@ -80,7 +85,12 @@ pyb::dict check(const ExperimentConfig& cfg, int threads) {
   d["file"] = cfg.file;
   d["configuration_toml"] = to_toml(cfg.raw);
   d["points"] = n;
-  if (full)
+  if (!lattice)  // as summary.json's grid: no lattice, the points' spacing [m] and area [m^2]
+    d["grid"] = pyb::dict(pyb::arg("lattice") = pyb::none(),
+                          pyb::arg("spacing") = pyb::dict(pyb::arg("mean") = spacing.mean, pyb::arg("min") = spacing.min,
+                                                          pyb::arg("max") = spacing.max),
+                          pyb::arg("area") = area);
+  else if (full)
     d["grid"] = pyb::dict(pyb::arg("nx") = nx, pyb::arg("ny") = ny, pyb::arg("dx") = dx,
                           pyb::arg("covers") = pyb::make_tuple(nx * dx, ny * dx));
   else  // a shaped body: its lattice, as summary.json's grid
@@ -156,6 +166,8 @@ pyb::dict result_dict(RunResult&& r) {
                                  static_cast<pyb::ssize_t>(r.history_columns.size())});
   const auto n = static_cast<pyb::ssize_t>(r.coordinates.size() / 2);
   d["coordinates"] = to_array(r.coordinates, {n, 2});
+  d["spacing"] = to_array(r.spacing, {static_cast<pyb::ssize_t>(r.spacing.size())});
+  d["area"] = to_array(r.area, {static_cast<pyb::ssize_t>(r.area.size())});
   pyb::list snaps;
   for (const auto& s : r.snapshots) {
     pyb::dict fields;

@@ -62,6 +62,7 @@ struct RunResult {
   std::vector<std::string> history_units;
   std::vector<std::vector<double>> history;  // one row per sample; NaN where history.csv is empty
   std::vector<double> coordinates;           // x, y of each point [m], interleaved
+  std::vector<double> spacing, area;         // each point's spacing h [m] (Points::spacing) and area [m^2]
   struct Snapshot {
     double time = 0;
     std::map<std::string, std::vector<double>> fields;  // as in fields.h5 (vectors: 3 per point)

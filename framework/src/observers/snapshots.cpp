@@ -32,9 +32,14 @@ public:
     for (const FieldSpec& f : specs_) ro.fields.push_back({f.name, f.components});
     if (c.writes_files()) file_ = c.ranks.open_fields(c.opt.out_dir, "fields", c.resumed ? &ro : nullptr);
     if (keep_) {
+      const Points& P = c.sys.points();
       c.result->coordinates.resize(2 * c.sys.n());
-      for (size_t i = 0; i < c.sys.n(); ++i)
-        c.result->coordinates[2 * i] = c.sys.points().x[i], c.result->coordinates[2 * i + 1] = c.sys.points().y[i];
+      c.result->spacing.resize(c.sys.n());
+      c.result->area.resize(c.sys.n());
+      for (size_t i = 0; i < c.sys.n(); ++i) {
+        c.result->coordinates[2 * i] = P.x[i], c.result->coordinates[2 * i + 1] = P.y[i];
+        c.result->spacing[i] = P.spacing(i), c.result->area[i] = P.vol[i] / P.thickness;
+      }
     }
     if (!c.resumed && out.snapshots.front() <= 0) take(c, c.integ.time());
   }
