@@ -69,8 +69,11 @@ def lattice_image(f, values):
 
 # A triangle of the points' Delaunay triangulation is drawn where its circumradius is at most this
 # many times the mean spacing of its corners: a triangle across a hole, a notch or a concave edge
-# is larger and stays blank. A jittered lattice's triangles have R near h / sqrt(2).
-MASK_CIRCUMRADIUS = 2.0
+# is larger and stays blank. Inside a body R is near h / sqrt(2) on a lattice, near 0.88 h among a
+# triangle mesh's centroids (a honeycomb) and at most about 1.1 h in the meshes of experiments/;
+# across a slot of width w it is about (w + h) / 2, so a slot wider than about two spacings
+# stays blank (the compact-tension specimen's 1.5 mm notch among 0.66 mm points: R = 1.7 h).
+MASK_CIRCUMRADIUS = 1.5
 
 
 class PointPicture:
