@@ -156,6 +156,17 @@ endif()
 add_test(NAME output_doc_example COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/output/run_doc_example.py
          ${PROJECT_SOURCE_DIR}/docs/output.md ${PDLAB_FIELDS_RUN})
 set_tests_properties(xdmf_layout xdmf_paraview output_doc_example PROPERTIES FIXTURES_REQUIRED output_fields LABELS output)
+# The same for a body on no lattice (a mesh of triangles, in a build with Gmsh): fields.h5 with
+# each point's spacing and area, fields.xmf with the spacing attribute, and the pictures drawn.
+if(PDLAB_HAVE_GMSH)
+  set(PDLAB_POINTS_RUN ${CMAKE_CURRENT_BINARY_DIR}/output_points)
+  add_test(NAME output_points_run
+           COMMAND $<TARGET_FILE:pdlab> run ${CMAKE_CURRENT_SOURCE_DIR}/data/mesh_fields.toml -o ${PDLAB_POINTS_RUN} -q -t 1)
+  set_tests_properties(output_points_run PROPERTIES FIXTURES_SETUP output_points LABELS output
+                       ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan_gmsh.supp")
+  add_test(NAME xdmf_layout_points COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/output/check_xdmf.py ${PDLAB_POINTS_RUN})
+  set_tests_properties(xdmf_layout_points PROPERTIES FIXTURES_REQUIRED output_points LABELS output)
+endif()
 
 # MPI (docs/scaling.md): mpirun --oversubscribe -np 1..4 pdlab run on a cracking plate, bit for bit
 # the plain run (summary, history, fields, every bond's broken flag). Not in sanitizer builds:

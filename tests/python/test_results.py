@@ -1,7 +1,7 @@
 """pdlab.Result's points: coordinates, spacing and area, from a run in this process and read back
 by pdlab.load; for points on no lattice (a mesh, a point file) from a run folder this test writes
 itself in the layout of docs/output.md (fields.h5 with points_only = 1, /spacing, /area;
-summary.json's grid with lattice null), since no experiment key builds such a body here."""
+summary.json's grid with lattice null), and end to end from a point file: check(), run() and load()."""
 import json
 
 import h5py
@@ -58,3 +58,72 @@ def test_a_lattice_run_gives_dx_for_every_point_in_memory_and_read_back(tmp_path
     back = pdlab.load(tmp_path)
     assert back.on_lattice and np.array_equal(back.spacing, res.spacing)
     assert back.area is None  # fields.h5 of a lattice body holds no areas
+
+
+POINT_BODY = """[experiment]
+name = "cloud"
+[geometry]
+shape = "points"
+file = "points.csv"
+thickness = 0.001
+[discretization]
+m = 3
+[material]
+gradient = "homogeneous"
+E = 8.0e9
+rho = 1000.0
+G0 = 100.0
+[time]
+end = 2.0e-6
+dt = 2.0e-8
+[[load]]
+kind = "velocity"
+box = [[0.0, 0.018], [0.030, 0.020]]
+velocity = [0.0, 5.0]
+[output]
+snapshots = [0.0, 2.0e-6]
+fields = ["damage", "displacement"]
+"""
+
+
+def point_body(tmp_path):
+    """An experiment file of a point file: a 30 x 20 jittered grid about 1 mm apart with a hole of
+    radius 4 mm, areas varying by +-20 %; (file, x, y, area)."""
+    rng = np.random.default_rng(11)
+    i, j = np.meshgrid(np.arange(30), np.arange(20))
+    x = (i.ravel() + 0.5) * 1e-3 + rng.uniform(-0.2e-3, 0.2e-3, i.size)
+    y = (j.ravel() + 0.5) * 1e-3 + rng.uniform(-0.2e-3, 0.2e-3, i.size)
+    area = 1e-6 * (1 + 0.2 * np.sin(0.7 * i.ravel() + 1.3 * j.ravel()))
+    keep = np.hypot(x - 15e-3, y - 10e-3) > 4e-3
+    x, y, area = x[keep], y[keep], area[keep]
+    with open(tmp_path / "points.csv", "w") as fh:
+        fh.write("x,y,area\n")
+        for row in zip(x, y, area):
+            fh.write(",".join(v.hex() for v in row) + "\n")
+    (tmp_path / "cloud.toml").write_text(POINT_BODY)
+    return str(tmp_path / "cloud.toml"), x, y, area
+
+
+def test_a_point_file_body_check_run_and_load(tmp_path):
+    file, x, y, area = point_body(tmp_path)
+    exp = pdlab.Experiment(file)
+    grid = exp.check(threads=1)["grid"]
+    assert grid["lattice"] is None and "nx" not in grid
+    assert grid["area"] == pytest.approx(area.sum(), rel=1e-12)
+    assert grid["spacing"]["mean"] == pytest.approx(np.sqrt(area.sum() / len(area)), rel=1e-12)
+    assert grid["spacing"]["min"] == np.sqrt(area.min()) and grid["spacing"]["max"] == np.sqrt(area.max())
+    res = exp.run(threads=1, out=str(tmp_path / "out"))
+    assert res.status == "completed" and not res.on_lattice
+    assert res.summary["grid"] == grid  # summary.json's grid is check()'s
+    # The run's own order of the points (not the file's): each point's spacing and area go with it.
+    order = np.lexsort((y, x))
+    got = np.lexsort((res.y, res.x))
+    assert np.array_equal(res.coordinates[got], np.column_stack([x, y])[order])
+    assert np.allclose(res.area[got], area[order], rtol=1e-15, atol=0)
+    assert np.allclose(res.spacing, np.sqrt(res.area), rtol=1e-15, atol=0)  # h = sqrt(area), area = volume / thickness
+    back = pdlab.load(tmp_path / "out")
+    assert not back.on_lattice
+    assert np.array_equal(back.coordinates, res.coordinates)
+    assert np.array_equal(back.spacing, res.spacing) and np.array_equal(back.area, res.area)
+    assert np.array_equal(back.field("displacement"), res.field("displacement"))
+    assert np.abs(res.field("displacement")[:, 1]).max() > 0  # the load moved the points
