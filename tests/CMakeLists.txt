@@ -57,6 +57,17 @@ if(PDLAB_HAVE_GMSH)
   set_property(TEST test_point_source APPEND PROPERTY ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan_gmsh.supp")
 endif()
 
+# fields.h5 / fields.xmf of a point set on no lattice built by hand (and a lattice body's index
+# byte for byte), each file checked by tests/output/check_xdmf.py as well.
+pdlab_test(test_output output test_output.cpp)
+target_link_libraries(test_output PRIVATE hdf5::hdf5)
+target_compile_definitions(test_output PRIVATE PDLAB_TESTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+# The pictures of points on no lattice (tools/pdlab_io.py, tools/plot_fields.py) on a fields.h5
+# the test writes itself: a jittered point set with a hole, its triangulation's masked triangles.
+add_test(NAME output_point_pictures
+         COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/output/test_point_pictures.py
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(output_point_pictures PROPERTIES LABELS output TIMEOUT 120)
 
 # Plugins (docs/plugins.md). Test plugin libraries, built like a researcher's: modules
 # linked to pdlab, hidden visibility. The good one (the out-of-tree example's source) sits alone
@@ -152,6 +163,17 @@ endif()
 add_test(NAME output_doc_example COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/output/run_doc_example.py
          ${PROJECT_SOURCE_DIR}/docs/output.md ${PDLAB_FIELDS_RUN})
 set_tests_properties(xdmf_layout xdmf_paraview output_doc_example PROPERTIES FIXTURES_REQUIRED output_fields LABELS output)
+# The same for a body on no lattice (a mesh of triangles, in a build with Gmsh): fields.h5 with
+# each point's spacing and area, fields.xmf with the spacing attribute, and the pictures drawn.
+if(PDLAB_HAVE_GMSH)
+  set(PDLAB_POINTS_RUN ${CMAKE_CURRENT_BINARY_DIR}/output_points)
+  add_test(NAME output_points_run
+           COMMAND $<TARGET_FILE:pdlab> run ${CMAKE_CURRENT_SOURCE_DIR}/data/mesh_fields.toml -o ${PDLAB_POINTS_RUN} -q -t 1)
+  set_tests_properties(output_points_run PROPERTIES FIXTURES_SETUP output_points LABELS output
+                       ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan_gmsh.supp")
+  add_test(NAME xdmf_layout_points COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/output/check_xdmf.py ${PDLAB_POINTS_RUN})
+  set_tests_properties(xdmf_layout_points PROPERTIES FIXTURES_REQUIRED output_points LABELS output)
+endif()
 
 # MPI (docs/scaling.md): mpirun --oversubscribe -np 1..4 pdlab run on a cracking plate, bit for bit
 # the plain run (summary, history, fields, every bond's broken flag). Not in sanitizer builds:
@@ -218,7 +240,7 @@ endif()
 # The Python package (python/, docs/python.md): pytest under Debian's interpreter, one ctest test
 # per file, with this build's package first on the path.
 if(PDLAB_BUILD_PYTHON)
-  foreach(area experiment sweep plugins)
+  foreach(area experiment sweep plugins results)
     add_test(NAME python_${area}
              COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python/test_${area}.py
              WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})

@@ -174,6 +174,13 @@ double body_area(const Points& P) {
   return v / P.thickness;
 }
 
+PointSpacing point_spacing(const Points& P) {
+  if (P.n == 0) return {};
+  PointSpacing s{std::sqrt(body_area(P) / static_cast<double>(P.n)), P.spacing(0), P.spacing(0)};
+  for (size_t k = 1; k < P.n; ++k) s.min = std::min(s.min, P.spacing(k)), s.max = std::max(s.max, P.spacing(k));
+  return s;
+}
+
 namespace {
 
 // A named set of a mesh or point file as a region: the part of the plane nearer to one of its
