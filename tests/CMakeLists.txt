@@ -38,6 +38,10 @@ set_tests_properties(test_stress_intensity_slow PROPERTIES LABELS slow TIMEOUT 9
 pdlab_test(test_registry registry test_registry.cpp)
 pdlab_test(test_observers registry test_observers.cpp test_system.cpp)
 pdlab_test(test_comm mpi test_comm.cpp)
+# The decomposition of every rank computed on one process: curve ranges of points not on a
+# lattice, strips of a lattice, and the work units the mixed-precision loops group rows into.
+pdlab_test(test_decomposition mpi test_decomposition.cpp)
+target_include_directories(test_decomposition PRIVATE ${PROJECT_SOURCE_DIR}/models)
 # Points not on one lattice: point files (HDF5 written by the test itself) and, in a build with
 # Gmsh, meshes (the test reads Gmsh's own mesh nodes to compute the chords' segments).
 pdlab_test(test_point_source verification test_point_source.cpp)

@@ -1,4 +1,5 @@
-// Strips of grid rows over MPI ranks (decomposition.hpp).
+// Strips of grid rows, and ranges of a space-filling curve's points, over MPI ranks
+// (decomposition.hpp).
 #include "pdlab/decomposition.hpp"
 
 #include <algorithm>
@@ -7,6 +8,8 @@
 
 #include <fmt/core.h>
 
+#include "bucket_grid.hpp"
+#include "pdlab/cloud_neighbors.hpp"
 #include "pdlab/comm.hpp"
 
 namespace pdlab {
@@ -91,6 +94,122 @@ Decomposition make_strips(const std::vector<size_t>& row_first, const std::vecto
   return d;
 }
 
+namespace {
+// For each owned point i of the range [b, e) of P, f(i, j) for every point j outside it within
+// `radius` (inclusive) of i, j ascending per i.
+template <class F>
+void near_outside(const Points& P, size_t b, size_t e, double radius, F&& f) {
+  const detail::BucketGrid g(P.x, P.y, radius);
+  const double r2 = radius * radius;
+  std::vector<uint32_t> row;
+  for (size_t i = b; i < e; ++i) {
+    row.clear();
+    const long cx = g.cell_of[i] % g.ncx, cy = g.cell_of[i] / g.ncx;
+    for (long ring = 0; ring <= 1; ++ring)
+      g.ring(cx, cy, ring, [&](uint32_t j) {
+        if (j >= b && j < e) return;
+        const double ex = P.x[j] - P.x[i], ey = P.y[j] - P.y[i];
+        if (ex * ex + ey * ey <= r2) row.push_back(j);
+      });
+    std::sort(row.begin(), row.end());
+    for (uint32_t j : row) f(i, j);
+  }
+}
+}  // namespace
+
+double cloud_search_radius(const Points& P, double horizon, bool partial_volume) {
+  double hmax = 0;
+  for (size_t k = 0; k < P.n; ++k) hmax = std::max(hmax, P.spacing(k));
+  return search_radius(horizon, partial_volume ? 2 * hmax : 0, partial_volume) * (1 + 1e-10);
+}
+
+std::vector<double> cloud_bonds_per_point(const Points& P, double horizon, bool partial_volume) {
+  std::vector<double> bonds(P.n, 0.0);
+  if (P.n == 0) return bonds;
+  const double radius = cloud_search_radius(P, horizon, partial_volume);
+  const detail::BucketGrid g(P.x, P.y, radius);
+  const double r2 = radius * radius;
+  for (size_t i = 0; i < P.n; ++i) {
+    const long cx = g.cell_of[i] % g.ncx, cy = g.cell_of[i] / g.ncx;
+    for (long ring = 0; ring <= 1; ++ring)
+      g.ring(cx, cy, ring, [&](uint32_t j) {
+        const double ex = P.x[j] - P.x[i], ey = P.y[j] - P.y[i];
+        if (j != i && ex * ex + ey * ey <= r2 &&
+            cloud_partial_volume(std::hypot(ex, ey), horizon, P.spacing(i), P.spacing(j), partial_volume) > 0)
+          bonds[i] += 1;
+      });
+  }
+  return bonds;
+}
+
+Decomposition make_cloud_ranges(const Points& whole, const std::vector<double>& bonds_per_point, double search_radius,
+                                int rank, int ranks) {
+  const size_t n = whole.n;
+  if (ranks < 1 || rank < 0 || rank >= ranks) throw std::invalid_argument(fmt::format("rank {} of {}", rank, ranks));
+  if (n < static_cast<size_t>(ranks)) throw std::invalid_argument(fmt::format("{} ranks for {} points", ranks, n));
+  if (bonds_per_point.size() != n) throw std::invalid_argument(fmt::format("{} weights for {} points", bonds_per_point.size(), n));
+  for (double w : bonds_per_point)
+    if (!(w >= 0) || !std::isfinite(w)) throw std::invalid_argument(fmt::format("a point weight of {}", w));
+  if (!(search_radius >= 0) || !std::isfinite(search_radius))
+    throw std::invalid_argument(fmt::format("a search radius of {}", search_radius));
+  Decomposition d;
+  d.rank = rank, d.ranks = ranks, d.radius = search_radius;
+  std::vector<size_t> each(n + 1);  // every point a "row" of its own: balanced_rows cuts between points
+  for (size_t k = 0; k <= n; ++k) each[k] = k;
+  const std::vector<int> start = balanced_rows(each, bonds_per_point, ranks);
+  d.row_first.resize(static_cast<size_t>(ranks) + 1);
+  d.row_start.resize(static_cast<size_t>(ranks) + 1);
+  for (int r = 0; r <= ranks; ++r) {
+    d.row_first[static_cast<size_t>(r)] = static_cast<size_t>(start[static_cast<size_t>(r)]);
+    d.row_start[static_cast<size_t>(r)] = r;
+  }
+  const auto owner = [&](size_t g) {
+    return static_cast<int>(std::upper_bound(d.row_first.begin(), d.row_first.end(), g) - d.row_first.begin()) - 1;
+  };
+  const size_t b = d.row_first[static_cast<size_t>(rank)], e = d.row_first[static_cast<size_t>(rank) + 1];
+  // Ghosts (held points outside the range), and for each peer the owned points it holds as its
+  // ghosts: the distance test is symmetric, so they are the owned points near one of its points.
+  std::vector<uint8_t> ghost(n, 0);
+  std::vector<std::pair<int, size_t>> wanted;  // (peer, owned point)
+  near_outside(whole, b, e, search_radius, [&](size_t i, size_t j) {
+    ghost[j] = 1;
+    wanted.emplace_back(owner(j), i);
+  });
+  for (size_t g = 0; g < b; ++g)
+    if (ghost[g]) d.held_global.push_back(g);
+  d.owned_begin = d.held_global.size();
+  for (size_t g = b; g < e; ++g) d.held_global.push_back(g);
+  d.owned_end = d.held_global.size();
+  for (size_t g = e; g < n; ++g)
+    if (ghost[g]) d.held_global.push_back(g);
+  d.held = d.held_global.size();
+  d.first = b - d.owned_begin;
+  std::sort(wanted.begin(), wanted.end());
+  wanted.erase(std::unique(wanted.begin(), wanted.end()), wanted.end());
+  for (size_t k = 0; k < wanted.size(); ++k) {  // runs of consecutive points, per peer in ascending order
+    const auto [q, i] = wanted[k];
+    if (k > 0 && wanted[k - 1].first == q && wanted[k - 1].second + 1 == i)
+      ++d.sends.back().count;
+    else
+      d.sends.push_back({q, i - d.first, 1});
+  }
+  for (int q = 0; q < ranks; ++q) {  // a peer's points held here: one run of the local numbering
+    if (q == rank) continue;
+    const auto lo = std::lower_bound(d.held_global.begin(), d.held_global.end(), d.row_first[static_cast<size_t>(q)]);
+    const auto hi = std::lower_bound(lo, d.held_global.end(), d.row_first[static_cast<size_t>(q) + 1]);
+    if (hi > lo) d.receives.push_back({q, static_cast<size_t>(lo - d.held_global.begin()), static_cast<size_t>(hi - lo)});
+  }
+  d.anchor_global = anchor_point(whole);
+  d.anchor_owner = owner(d.anchor_global);
+  if (const auto l = d.held_local(d.anchor_global)) {
+    d.anchor_local = *l;
+  } else {
+    d.anchor_appended = true;
+    d.anchor_local = d.held;
+  }
+  return d;
+}
+
 Points held_points(const Points& G, const Decomposition& d) {
   Points P;
   P.nx = G.nx, P.ny = G.ny, P.dx = G.dx, P.thickness = G.thickness, P.x0 = G.x0, P.y0 = G.y0;
@@ -108,8 +227,29 @@ Points held_points(const Points& G, const Decomposition& d) {
 
 void exchange_ghosts(const Decomposition& d, double* data, size_t comps) {
   static thread_local std::vector<comm::Transfer> sends, receives;  // no allocation per evaluation
+  static thread_local std::vector<double> packed;                    // (once sized)
   sends.clear(), receives.clear();
-  for (const auto& s : d.sends) sends.push_back({s.peer, data + comps * s.begin, comps * s.count});
+  const std::vector<Decomposition::Slice>& S = d.sends;
+  const auto run_end = [&](size_t a) {  // the end of the slices to S[a]'s peer
+    size_t b = a + 1;
+    while (b < S.size() && S[b].peer == S[a].peer) ++b;
+    return b;
+  };
+  size_t need = 0;
+  for (size_t a = 0, b; a < S.size(); a = b)
+    if ((b = run_end(a)) > a + 1)
+      for (size_t k = a; k < b; ++k) need += comps * S[k].count;
+  if (packed.size() < need) packed.resize(need);
+  double* at = packed.data();
+  for (size_t a = 0, b; a < S.size(); a = b) {
+    if ((b = run_end(a)) == a + 1) {  // one run (always so for strips): sent in place
+      sends.push_back({S[a].peer, data + comps * S[a].begin, comps * S[a].count});
+      continue;
+    }
+    double* const from = at;
+    for (size_t k = a; k < b; ++k) at = std::copy(data + comps * S[k].begin, data + comps * (S[k].begin + S[k].count), at);
+    sends.push_back({S[a].peer, from, static_cast<size_t>(at - from)});
+  }
   for (const auto& r : d.receives) receives.push_back({r.peer, data + comps * r.begin, comps * r.count});
   comm::exchange(sends, receives);
 }

@@ -17,8 +17,10 @@
 
 namespace pdlab {
 
-// Under mpirun with two or more ranks: this rank's strip of the grid built so far (build_grid,
-// build_material), the whole plate's kept as Discretization::whole().
+// Under mpirun with two or more ranks: this rank's part of the body built so far (build_grid,
+// build_material), the whole plate's kept as Discretization::whole(). A lattice is cut into
+// strips of rows; points not on a lattice (numbered along a Hilbert curve) into ranges of that
+// order, balanced by their bonds, each rank holding the points within the bond search radius.
 void System::decompose() {
   if (comm::size() < 2) return;
   const int ranks = comm::size();
@@ -27,11 +29,18 @@ void System::decompose() {
   Points& whole = disc_.whole_;
   std::optional<Decomposition>& decomp = disc_.decomp_;
   const double horizon = disc_.delta_;
-  const double radius = search_radius(horizon, points.dx, cfg_.discretization.partial_volume);
-  const int halo = static_cast<int>(std::floor(radius / points.dx));  // rows of points within the radius
+  const bool pv = cfg_.discretization.partial_volume;
+  const double radius = search_radius(horizon, points.dx, pv);
+  const int halo = points.on_lattice ? static_cast<int>(std::floor(radius / points.dx)) : 0;  // rows within the radius
   whole = std::move(points);
   std::vector<int32_t> region = std::move(disc_.region_);
-  if (whole.full_grid()) {
+  if (!whole.on_lattice) {
+    if (whole.n < static_cast<size_t>(ranks))
+      throw InputError(cfg_.file, 0, "geometry.file",
+                       fmt::format("expected at least one point per MPI rank: {} ranks, {} points", ranks, whole.n));
+    decomp = make_cloud_ranges(whole, cloud_bonds_per_point(whole, horizon, pv), cloud_search_radius(whole, horizon, pv),
+                               comm::rank(), ranks);
+  } else if (whole.full_grid()) {
     decomp = make_strips(whole.nx, whole.ny, halo, comm::rank(), ranks, anchor_point(whole));
   } else {  // a body's rows, balanced by the bonds of their points (the lattice cells in the radius)
     const Points& G = whole;

@@ -55,13 +55,19 @@ void Layout<Real>::build(const Points& P, const BondFamily& B) {
     tid[i] = it->second;
   }
   // Work units: runs of consecutive rows with one template, cut into groups of up to kLanes
-  // rows; runs (or remainders) shorter than kMinGroup go row by row.
+  // rows; runs (or remainders) shorter than kMinGroup go row by row. Points not on a lattice go
+  // row by row throughout: a group's rows sum in another order than single rows, and where its
+  // runs lie depends on the neighbours' index offsets, which one rank's numbering of a curve
+  // range and its ghosts changes (decomposition.hpp), so grouping would make an owned point's
+  // sum depend on the rank count. A single row's sum depends on its bonds' order and values only.
+  // (On a lattice, strips keep every owned row's offsets and no run crosses a strip's edge.)
+  const bool grouped = P.on_lattice;
   units.clear();
   cost.assign(1, 0);
   uint32_t pk = 0;
   for (uint32_t i = 0; i < n;) {
     uint32_t e = i + 1;
-    while (e < n && tid[e] == tid[i]) ++e;
+    while (grouped && e < n && tid[e] == tid[i]) ++e;
     const uint32_t nb = B.offset[i + 1] - B.offset[i];
     for (uint32_t s = i; s < e;) {
       const uint32_t m = std::min(K, e - s);
