@@ -167,6 +167,15 @@ if(PDLAB_MPI AND MPIEXEC_EXECUTABLE AND NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
     set_tests_properties(${name} PROPERTIES LABELS mpi TIMEOUT 300 ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
   endfunction()
   pdlab_mpi_identity(test_mpi mpi_plate.toml mpi_identity)
+  # The ghost exchange of curve ranges (points not on a lattice) under mpirun -np 2, 3, 4: every
+  # ghost receives its owner's values, sends of several runs to one peer packed into one message.
+  add_executable(mpi_cloud_exchange mpi/cloud_exchange.cpp)
+  target_link_libraries(mpi_cloud_exchange PRIVATE pdlab_core)
+  foreach(np 2 3 4)
+    add_test(NAME test_mpi_cloud_exchange_${np}
+             COMMAND ${MPIEXEC_EXECUTABLE} --oversubscribe --allow-run-as-root -np ${np} $<TARGET_FILE:mpi_cloud_exchange>)
+    set_tests_properties(test_mpi_cloud_exchange_${np} PROPERTIES LABELS mpi TIMEOUT 120 ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE;OMP_NUM_THREADS=1")
+  endforeach()
   # ARKODE over ranks (SUNDIALS' parallel vector): a fixed-step and an adaptive Runge-Kutta run on
   # 2 and 3 ranks, bit for bit the plain run; the adaptive one's steps come from the error test's
   # norm, which is summed across the ranks in one process's order.
