@@ -188,6 +188,9 @@ if(PDLAB_MPI AND MPIEXEC_EXECUTABLE AND NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
     pdlab_mpi_identity(test_mpi_arkode_${mode} mpi_plate.toml mpi_arkode_${mode} --ranks 2,3
                        time.integrator=arkode time.arkode.method=ARKODE_BOGACKI_SHAMPINE_4_2_3 ${arkode_sets})
   endforeach()
+  # A body from a point file (jittered points of unequal areas, renumbered along a Hilbert curve)
+  # over ranks: ranges of the curve balanced by bonds, a cracking plate, bit for bit the plain run.
+  pdlab_mpi_identity(test_mpi_cloud mpi_cloud.toml mpi_cloud)
   # A shaped body over ranks (a hole, an added polygon, cut volumes, a region traction): strips
   # of its lattice rows balanced by bonds, bit for bit the plain run.
   pdlab_mpi_identity(test_mpi_shapes mpi_shape.toml mpi_shapes)

@@ -53,6 +53,12 @@ std::optional<InputError> decomposition_refusal(const ExperimentConfig& cfg, int
     return InputError(cfg.file, 0, "model.rhs",
                       fmt::format("expected a model that runs over MPI ranks ('{}' has a precompute pass that does not fill "
                                   "its ghosts: RightHandSide::SetupContext::fill_ghosts)", cfg.model.rhs));
+  if (cfg.geometry.from_points()) {  // ranges of its curve order (decomposition.hpp): a point per rank
+    if (const size_t n = cfg.geometry.cloud->size(); static_cast<size_t>(ranks) > n)
+      return InputError(cfg.file, 0, "geometry.file",
+                        fmt::format("expected at least one point per MPI rank: {} ranks, {} points", ranks, n));
+    return std::nullopt;
+  }
   if (const int rows = grid_rows(cfg); ranks > rows)
     return InputError(cfg.file, 0, "discretization.dx",
                       fmt::format("expected at least one grid row per MPI rank: {} ranks, {} rows", ranks, rows));

@@ -42,7 +42,7 @@ struct LoadSlot {
 // Why `cfg` cannot run decomposed over `ranks` (two or more) MPI ranks, as System's constructor
 // refuses it there: an integrator other than velocity_verlet, a model with a precompute pass
 // (state_based: its pass would need a second exchange per evaluation), fewer grid rows than
-// ranks. nullopt where it can.
+// ranks (fewer points than ranks for a body from a mesh or a point file). nullopt where it can.
 std::optional<InputError> decomposition_refusal(const ExperimentConfig& cfg, int ranks);
 
 class System {
