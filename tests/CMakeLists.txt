@@ -191,6 +191,9 @@ if(PDLAB_MPI AND MPIEXEC_EXECUTABLE AND NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
   # A body from a point file (jittered points of unequal areas, renumbered along a Hilbert curve)
   # over ranks: ranges of the curve balanced by bonds, a cracking plate, bit for bit the plain run.
   pdlab_mpi_identity(test_mpi_cloud mpi_cloud.toml mpi_cloud)
+  # The state-based model on it over 3 ranks: its ghosts' 1/m, X and Z across ragged range edges.
+  pdlab_mpi_identity(test_mpi_cloud_state_based mpi_cloud.toml mpi_cloud_state_based --ranks 3 model.rhs=state_based
+                     model.state_based.nu=0.25)
   # A shaped body over ranks (a hole, an added polygon, cut volumes, a region traction): strips
   # of its lattice rows balanced by bonds, bit for bit the plain run.
   pdlab_mpi_identity(test_mpi_shapes mpi_shape.toml mpi_shapes)
