@@ -10,14 +10,22 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <set>
 #include <stdexcept>
 
+#include <fmt/core.h>
+
 #include "pdlab/cloud_neighbors.hpp"
+#include "pdlab/config.hpp"
 #include "pdlab/decomposition.hpp"
+#include "pdlab/error.hpp"
 #include "pdlab/neighbors.hpp"
+#include "pdlab/registry.hpp"
+#include "pdlab/system.hpp"
 #include "rhs/common.hpp"
+#include "test_util.hpp"
 
 using namespace pdlab;
 
@@ -196,6 +204,40 @@ TEST_CASE("cloud ranges: bad counts are refused") {
   CHECK_THROWS_AS(make_cloud_ranges(P, std::vector<double>(4, NAN), 1e-3, 0, 2), std::invalid_argument);
   // Four points, four ranks: one point each, whatever the weights.
   for (int r = 0; r < 4; ++r) CHECK(make_cloud_ranges(P, {0, 0, 0, 9}, 1e-3, r, 4).owned() == 1);
+}
+
+// The refusal a run over ranks (and a study's variant) meets before any rank builds its part: a
+// body from a point file needs a point per rank, a lattice a grid row per rank.
+TEST_CASE("decomposition_refusal: a point per rank for a point file, a row per rank for a lattice") {
+  register_builtin_plugins();
+  test::TempDir tmp("decomposition", "refusal");
+  const std::string csv = (tmp / "six.csv").string();
+  {
+    std::FILE* f = std::fopen(csv.c_str(), "w");
+    REQUIRE(f != nullptr);
+    std::fprintf(f, "x,y,area\n");
+    for (int k = 0; k < 6; ++k) std::fprintf(f, "%g,%g,1e-6\n", 1e-3 * (k % 3), 1e-3 * (k / 3));
+    std::fclose(f);
+  }
+  const std::string rest = "[material]\ngradient = \"homogeneous\"\nE = 8.0e9\nrho = 1000.0\nG0 = 100.0\n"
+                           "[time]\nend = 1e-6\ndt = 1e-8\n";
+  const ExperimentConfig cloud = load_experiment_text(
+      fmt::format("[experiment]\nname = \"six\"\n[geometry]\nshape = \"points\"\nfile = \"{}\"\nthickness = 0.001\n"
+                  "[discretization]\nm = 1\n",
+                  csv) + rest,
+      "six.toml");
+  CHECK(!decomposition_refusal(cloud, 6));
+  const auto refused = decomposition_refusal(cloud, 7);
+  REQUIRE(refused);
+  CHECK(refused->file() == "six.toml");
+  CHECK(refused->key() == "geometry.file");
+  CHECK(refused->message() == "expected at least one point per MPI rank: 7 ranks, 6 points");
+  const ExperimentConfig plate = load_experiment_text(
+      "[experiment]\nname = \"plate\"\n[geometry]\nlength = 0.01\nwidth = 0.004\n[discretization]\ndx = 1e-3\nm = 3\n" + rest,
+      "plate.toml");
+  CHECK(!decomposition_refusal(plate, 4));
+  REQUIRE(decomposition_refusal(plate, 5));
+  CHECK(decomposition_refusal(plate, 5)->key() == "discretization.dx");
 }
 
 TEST_CASE("lattice strips: one run per peer, held points one run of the global numbering") {
