@@ -45,6 +45,11 @@ pdlab_test(test_cloud_lattice_free verification test_cloud_lattice_free.cpp)
 if(PDLAB_HAVE_GMSH)
   set_property(TEST test_cloud_lattice_free APPEND PROPERTY ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan_gmsh.supp")
 endif()
+
+# The decomposition of every rank computed on one process: curve ranges of points not on a
+# lattice, strips of a lattice, and the work units the mixed-precision loops group rows into.
+pdlab_test(test_decomposition mpi test_decomposition.cpp)
+target_include_directories(test_decomposition PRIVATE ${PROJECT_SOURCE_DIR}/models)
 # Points not on one lattice: point files (HDF5 written by the test itself) and, in a build with
 # Gmsh, meshes (the test reads Gmsh's own mesh nodes to compute the chords' segments).
 pdlab_test(test_point_source verification test_point_source.cpp)
@@ -192,6 +197,15 @@ if(PDLAB_MPI AND MPIEXEC_EXECUTABLE AND NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
     set_tests_properties(${name} PROPERTIES LABELS mpi TIMEOUT 300 ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
   endfunction()
   pdlab_mpi_identity(test_mpi mpi_plate.toml mpi_identity)
+  # The ghost exchange of curve ranges (points not on a lattice) under mpirun -np 2, 3, 4: every
+  # ghost receives its owner's values, sends of several runs to one peer packed into one message.
+  add_executable(mpi_cloud_exchange mpi/cloud_exchange.cpp)
+  target_link_libraries(mpi_cloud_exchange PRIVATE pdlab_core)
+  foreach(np 2 3 4)
+    add_test(NAME test_mpi_cloud_exchange_${np}
+             COMMAND ${MPIEXEC_EXECUTABLE} --oversubscribe --allow-run-as-root -np ${np} $<TARGET_FILE:mpi_cloud_exchange>)
+    set_tests_properties(test_mpi_cloud_exchange_${np} PROPERTIES LABELS mpi TIMEOUT 120 ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE;OMP_NUM_THREADS=1")
+  endforeach()
   # ARKODE over ranks (SUNDIALS' parallel vector): a fixed-step and an adaptive Runge-Kutta run on
   # 2 and 3 ranks, bit for bit the plain run; the adaptive one's steps come from the error test's
   # norm, which is summed across the ranks in one process's order.
@@ -204,6 +218,12 @@ if(PDLAB_MPI AND MPIEXEC_EXECUTABLE AND NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
     pdlab_mpi_identity(test_mpi_arkode_${mode} mpi_plate.toml mpi_arkode_${mode} --ranks 2,3
                        time.integrator=arkode time.arkode.method=ARKODE_BOGACKI_SHAMPINE_4_2_3 ${arkode_sets})
   endforeach()
+  # A body from a point file (jittered points of unequal areas, renumbered along a Hilbert curve)
+  # over ranks: ranges of the curve balanced by bonds, a cracking plate, bit for bit the plain run.
+  pdlab_mpi_identity(test_mpi_cloud mpi_cloud.toml mpi_cloud)
+  # The state-based model on it over 3 ranks: its ghosts' 1/m, X and Z across ragged range edges.
+  pdlab_mpi_identity(test_mpi_cloud_state_based mpi_cloud.toml mpi_cloud_state_based --ranks 3 model.rhs=state_based
+                     model.state_based.nu=0.25)
   # A shaped body over ranks (a hole, an added polygon, cut volumes, a region traction): strips
   # of its lattice rows balanced by bonds, bit for bit the plain run.
   pdlab_mpi_identity(test_mpi_shapes mpi_shape.toml mpi_shapes)
