@@ -33,7 +33,10 @@ double segment_distance(double px, double py, const std::array<double, 2>& a, co
 // along the damaged region (multi-source Dijkstra over the 8-neighbourhood, seeded at damaged
 // points within 1.5 dx of each segment); the points are binned by that distance in bins of
 // max(dx, 1 mm), and each bin's centroid is one node of the crack's polyline, which starts at
-// the pre-crack's `to` end. On no lattice: over the near points (cloud_geometry.hpp), seeded
+// the pre-crack's `to` end. A pre-crack with a tip at each end (neither on the body's edge) has a
+// wing at each: its seeds are split at the segment's middle, each wing binned on its own, and the
+// polyline runs from the far end of the `from` wing through `from` and `to` to the far end of the
+// `to` wing. On no lattice: over the near points (cloud_geometry.hpp), seeded
 // within 1.5 of a point's own spacing, the steps their distances, the bins of max(mean spacing, 1 mm).
 std::vector<std::vector<std::array<double, 2>>> crack_paths(const System& S, const std::vector<double>& D, double level,
                                                             const NearPoints* near) {
@@ -44,12 +47,19 @@ std::vector<std::vector<std::array<double, 2>>> crack_paths(const System& S, con
   std::vector<int> label(P.n, -1);
   using Item = std::pair<double, size_t>;
   std::priority_queue<Item, std::vector<Item>, std::greater<>> heap;
-  for (size_t k = 0; k < cracks.size(); ++k)
+  // label 2 k: crack k's `to` wing (its only one unless both ends are tips), 2 k + 1: its `from` wing.
+  std::vector<uint8_t> two_tips(cracks.size(), 0);
+  for (size_t k = 0; k < cracks.size(); ++k) {
+    const auto& c = cracks[k];
+    two_tips[k] = !on_body_edge(P, c.from) && !on_body_edge(P, c.to);
+    const double vx = c.to[0] - c.from[0], vy = c.to[1] - c.from[1], l2 = vx * vx + vy * vy;
     for (size_t i = 0; i < P.n; ++i)
-      if (D[i] >= level && segment_distance(P.x[i], P.y[i], cracks[k].from, cracks[k].to) <= 1.5 * P.spacing(i)) {
-        dist[i] = 0.0, label[i] = static_cast<int>(k);
+      if (D[i] >= level && segment_distance(P.x[i], P.y[i], c.from, c.to) <= 1.5 * P.spacing(i)) {
+        const bool from_half = two_tips[k] && l2 > 0 && ((P.x[i] - c.from[0]) * vx + (P.y[i] - c.from[1]) * vy) < 0.5 * l2;
+        dist[i] = 0.0, label[i] = static_cast<int>(2 * k + (from_half ? 1 : 0));
         heap.push({0.0, i});
       }
+  }
   while (!heap.empty()) {
     const auto [d, i] = heap.top();
     heap.pop();
@@ -70,18 +80,29 @@ std::vector<std::vector<std::array<double, 2>>> crack_paths(const System& S, con
       }
   }
   const double bin = std::max(P.dx, 1.0e-3);
-  std::vector<std::vector<std::array<double, 2>>> paths(cracks.size());
-  for (size_t k = 0; k < cracks.size(); ++k) {
+  // The nodes of one wing (label), bin 0 (the pre-crack's own band) left out.
+  const auto wing = [&](int lab) {
     std::vector<std::array<double, 3>> acc;  // per bin: sum x, sum y, count
     for (size_t i = 0; i < P.n; ++i) {
-      if (label[i] != static_cast<int>(k)) continue;
+      if (label[i] != lab) continue;
       const size_t b = static_cast<size_t>(dist[i] / bin);
       if (b >= acc.size()) acc.resize(b + 1, {0.0, 0.0, 0.0});
       acc[b][0] += P.x[i], acc[b][1] += P.y[i], acc[b][2] += 1;
     }
+    std::vector<std::array<double, 2>> nodes;
+    for (size_t b = 1; b < acc.size(); ++b)
+      if (acc[b][2] > 0) nodes.push_back({acc[b][0] / acc[b][2], acc[b][1] / acc[b][2]});
+    return nodes;
+  };
+  std::vector<std::vector<std::array<double, 2>>> paths(cracks.size());
+  for (size_t k = 0; k < cracks.size(); ++k) {
+    if (two_tips[k]) {
+      const auto back = wing(static_cast<int>(2 * k + 1));
+      paths[k].assign(back.rbegin(), back.rend());
+      paths[k].push_back(cracks[k].from);
+    }
     paths[k].push_back(cracks[k].to);
-    for (size_t b = 1; b < acc.size(); ++b)  // bin 0 is the pre-crack's own band
-      if (acc[b][2] > 0) paths[k].push_back({acc[b][0] / acc[b][2], acc[b][1] / acc[b][2]});
+    for (const auto& p : wing(static_cast<int>(2 * k))) paths[k].push_back(p);
   }
   return paths;
 }
