@@ -4,7 +4,7 @@
 // metres, the disk's centre at the origin. Physical groups: surface "body"; curves "load_top",
 // "load_bottom" (the pole arcs), "rim" (the rest of the circle), "notch" (the slot's four sides).
 R = 0.040;             // disk radius [m]
-a = 0.010;             // half notch length [m]
+a = 0.008;             // half length of the machined slot [m] (its sharp cracks, to 10 mm, are the experiment file's)
 b = 0.001;             // notch width [m]
 beta = 30 * Pi / 180;  // notch inclination [rad]
 w = 5 * Pi / 180;      // half-angle of each load arc [rad]

@@ -380,7 +380,7 @@ TEST_CASE("meshes: the element areas of curved bodies are the exact areas less t
   }
   for (uint32_t i : ct.set("pin_top")->points) CHECK(std::hypot(ct.x[i], ct.y[i] - e) < rp + 0.002);
   // Notched Brazilian disk: pi R^2 less the slot 2a x b, the rim's segments off.
-  const double R = 0.040, an = 0.010, bn = 0.001;
+  const double R = 0.040, an = 0.008, bn = 0.001;
   const PointCloud nd = read_mesh(kExperiments + "notched_disk.geo");
   const double nd_exact = std::numbers::pi * R * R - 2 * an * bn;
   const double nd_seg = chords(kExperiments + "notched_disk.geo", {"load_top", "load_bottom", "rim"}, 0, 0, R).segments;
