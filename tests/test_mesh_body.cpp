@@ -89,9 +89,11 @@ TEST_CASE("mesh bodies: a mesh of squares of a rectangle gives the lattice recta
   register_builtin_plugins();
   test::TempDir tmp("mesh_body", "squares");
   // The lattice rectangle of rectangle_quads.geo (20 x 10 mm, 1 mm squares), a pre-crack from the
-  // left edge, a traction on the top edge (the mesh's curve "top"), a probe at the bottom.
+  // left edge, a traction on the top edge (the mesh's curve "top"), a probe at the bottom. The
+  // crack's tip lies off the lattice's lines: a bond through the tip itself is cut or not by the
+  // round-off of its ends' coordinates, which the mesh's centroids carry (1e-16 m).
   const std::string rest = common_tables(true, 4.0e-6) +
-                           "[[crack]]\nfrom = [0.0, 0.005]\nto = [0.006, 0.005]\n"
+                           "[[crack]]\nfrom = [0.0, 0.005]\nto = [0.0062, 0.005]\n"
                            "[[probe]]\nname = \"bottom\"\npoint = [0.010, 0.0]\nthreshold = 1.0e-4\n";
   const std::string load = "kind = \"traction\"\ntraction = [0.0, -2.0e6]\n";
   const RunResult grid = run_quiet(load_experiment_text("[experiment]\nname = \"grid\"\n[geometry]\nlength = 0.020\nwidth = 0.010\n"
