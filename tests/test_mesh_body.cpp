@@ -49,23 +49,26 @@ RunResult run_quiet(const ExperimentConfig& cfg, const fs::path& out) {
 }
 
 // Every number of two summaries, key by key (the run's own timings, names and rates left out):
-// the largest relative difference, with `where` the key it was found at.
-double largest_difference(const nlohmann::json& a, const nlohmann::json& b, std::string& where, const std::string& at = "") {
+// the largest relative difference goes to `worst`, with `where` the key it was found at.
+void largest_difference(const nlohmann::json& a, const nlohmann::json& b, double& worst, std::string& where,
+                        const std::string& at = "") {
   static const std::vector<std::string> skip = {"wall_time_s", "model_time_s", "setup_time_s", "halo_time_s",
                                                 "bond_updates_per_s", "experiment", "source_file", "threads", "grid"};
-  double worst = 0;
   if (a.is_object()) {
-    for (auto it = a.begin(); it != a.end(); ++it) {
-      if (std::find(skip.begin(), skip.end(), it.key()) != skip.end() || !b.contains(it.key())) continue;
-      worst = std::max(worst, largest_difference(it.value(), b[it.key()], where, at + "." + it.key()));
-    }
+    for (auto it = a.begin(); it != a.end(); ++it)
+      if (std::find(skip.begin(), skip.end(), it.key()) == skip.end() && b.contains(it.key()))
+        largest_difference(it.value(), b[it.key()], worst, where, at + "." + it.key());
   } else if (a.is_array() && b.is_array() && a.size() == b.size()) {
-    for (size_t k = 0; k < a.size(); ++k) worst = std::max(worst, largest_difference(a[k], b[k], where, at + fmt::format("[{}]", k)));
+    for (size_t k = 0; k < a.size(); ++k) largest_difference(a[k], b[k], worst, where, at + fmt::format("[{}]", k));
   } else if (a.is_number() && b.is_number()) {
     const double x = a.get<double>(), y = b.get<double>();
     const double d = x == y ? 0.0 : std::abs(x - y) / std::max(std::abs(x), std::abs(y));
     if (d > worst) worst = d, where = at;
   }
+}
+double largest_difference(const nlohmann::json& a, const nlohmann::json& b, std::string& where) {
+  double worst = 0;
+  largest_difference(a, b, worst, where);
   return worst;
 }
 
