@@ -5,6 +5,7 @@
 
 #include <dlfcn.h>
 #include <hdf5.h>
+#include <omp.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -82,6 +83,12 @@ PointCloud read_mesh(const std::string& path) {
   require_file(path, "a Gmsh .geo or .msh file");
 #ifdef PDLAB_HAVE_GMSH
   PointCloud c;
+  // Gmsh sets OpenMP's thread count to its own General.NumThreads (1) as it starts: the run's
+  // count is put back, whether the read succeeds or throws.
+  struct KeepThreads {
+    int n = omp_get_max_threads();
+    ~KeepThreads() { omp_set_num_threads(n); }
+  } keep;
   gmsh_module()(path, c);
   validate_cloud(c, path);
   return c;
