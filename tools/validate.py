@@ -678,7 +678,9 @@ def figure_paths(data, run, checks, quick, fig_dir):
     many = len(order) > 1
     xs = np.concatenate([P[:, 0] for v in order if data.paths(run, v) for P in data.paths(run, v)["paths"]]) * 1e3
     x0, x1 = xs.min() - 12, xs.max() + 12
-    height = data.value(run, main, "grid.covers.1") * 1e3
+    covers = data.value(run, main, "grid.covers.1")  # a lattice's; a mesh's or point file's: its bounds
+    bounds = data.value(run, main, "grid.bounds")
+    height = (covers if covers is not None else bounds[1][1] - bounds[0][1]) * 1e3
     width = max(4.5, 1.2 + 3.4 * (x1 - x0) / height)  # the damage panel drawn to scale, 3.4 in high
     fig, axes = plt.subplots(1, 2 if many else 1, figsize=(width + (4.5 if many else 0), 4.2), squeeze=False,
                              gridspec_kw={"width_ratios": [width, 4.5]} if many else None)

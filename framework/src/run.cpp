@@ -297,6 +297,9 @@ private:
                    {"covers", {L->length(), L->width()}}, {"area", body_area(G)}, {"pieces", count_pieces(G)}};
     } else {  // points on no lattice (a mesh, a point file): their spacing and the area they cover
       s["grid"] = points_grid(S.grid());
+      const Box& b = cfg_.geometry.bounds;  // the box the points' squares span (config.hpp)
+      s["grid"]["bounds"] = {{b.x0, b.y0}, {b.x1, b.y1}};
+      s["grid"]["file"] = cfg_.geometry.file;
     }
     s["horizon"] = S.horizon();
     const size_t directed = S.total_directed_bonds();
