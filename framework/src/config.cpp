@@ -253,6 +253,8 @@ static void read_point_body(Section& s, ExperimentConfig& c, const std::string& 
     cloud = kind == "mesh" ? read_mesh(path.string()) : read_points(path.string());
   } catch (const InputError& e) {
     s.fail("file", e.line() ? fmt::format("{}:{}: {}", e.file(), e.line(), e.message()) : fmt::format("{}: {}", e.file(), e.message()));
+  } catch (const std::exception& e) {  // a reader that could not run at all (the Gmsh module not loadable)
+    s.fail("file", fmt::format("{}: {}", path.string(), e.what()));
   }
   // Every region of the file is a named set too (a point file's region column; a mesh's "body").
   for (size_t r = 0; r < cloud.region_names.size(); ++r) {
