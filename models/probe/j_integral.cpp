@@ -237,7 +237,10 @@ public:
 
   void start(RunContext& c) override {
     model_.setup(c.sys);
-    if (!c.sys.grid().on_lattice && c.ranks.writer()) index_.emplace(c.sys.grid());
+    const Points& G = c.sys.grid();
+    if (!G.on_lattice && c.ranks.writer()) index_.emplace(G);
+    pad_ = G.dx;  // on no lattice the largest spacing: a bond reaches the horizon plus the pair's mean side
+    for (size_t k = 0; k < G.n && !G.on_lattice; ++k) pad_ = std::max(pad_, G.spacing(k));
     measure(c);
   }
   void sample(RunContext& c, const Stop& s) override {
@@ -302,6 +305,7 @@ private:
   std::vector<size_t> ring_;    // and of those within a horizon of it
   std::vector<double> vbuf_;
   std::optional<PointIndex> index_;  // on no lattice, on the writer: the whole body's points
+  double pad_ = 0;                   // how far past the horizon a bond reaches [m]
 };
 
 // The tips of crack k: the crack observer's (their damage fronts once grown), else the
@@ -417,7 +421,7 @@ void JIntegral::measure(RunContext& c) {
   const Points& G = S.grid();
   const double R = weight_.R, dx = G.dx;
   domain_.clear(), ring_.clear();
-  const double reach = R + S.horizon() + dx;  // every bond of a disk point (partial volumes reach past the horizon)
+  const double reach = R + S.horizon() + pad_;  // every bond of a disk point (partial volumes reach past the horizon)
   const auto take = [&](size_t g) {
     const double r = std::hypot(G.x[g] - frame_.centre[0], G.y[g] - frame_.centre[1]);
     const auto l = r < reach ? c.ranks.owned_index(g) : std::nullopt;
@@ -425,7 +429,7 @@ void JIntegral::measure(RunContext& c) {
     ring_.push_back(*l);
     if (r < R) domain_.push_back(*l);
   };
-  if (!G.on_lattice)  // on no lattice: every point (cheap beside the sampling's gather)
+  if (!G.on_lattice)  // on no lattice: every point, once per history sample
     for (size_t g = 0; g < G.n; ++g) take(g);
   const auto [i0, i1] = cells(frame_.centre[0] - reach, frame_.centre[0] + reach, G.x0, dx, G.nx);
   const auto [j0, j1] = cells(frame_.centre[1] - reach, frame_.centre[1] + reach, G.y0, dx, G.ny);
