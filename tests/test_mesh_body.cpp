@@ -49,23 +49,26 @@ RunResult run_quiet(const ExperimentConfig& cfg, const fs::path& out) {
 }
 
 // Every number of two summaries, key by key (the run's own timings, names and rates left out):
-// the largest relative difference, with `where` the key it was found at.
-double largest_difference(const nlohmann::json& a, const nlohmann::json& b, std::string& where, const std::string& at = "") {
+// the largest relative difference goes to `worst`, with `where` the key it was found at.
+void largest_difference(const nlohmann::json& a, const nlohmann::json& b, double& worst, std::string& where,
+                        const std::string& at = "") {
   static const std::vector<std::string> skip = {"wall_time_s", "model_time_s", "setup_time_s", "halo_time_s",
                                                 "bond_updates_per_s", "experiment", "source_file", "threads", "grid"};
-  double worst = 0;
   if (a.is_object()) {
-    for (auto it = a.begin(); it != a.end(); ++it) {
-      if (std::find(skip.begin(), skip.end(), it.key()) != skip.end() || !b.contains(it.key())) continue;
-      worst = std::max(worst, largest_difference(it.value(), b[it.key()], where, at + "." + it.key()));
-    }
+    for (auto it = a.begin(); it != a.end(); ++it)
+      if (std::find(skip.begin(), skip.end(), it.key()) == skip.end() && b.contains(it.key()))
+        largest_difference(it.value(), b[it.key()], worst, where, at + "." + it.key());
   } else if (a.is_array() && b.is_array() && a.size() == b.size()) {
-    for (size_t k = 0; k < a.size(); ++k) worst = std::max(worst, largest_difference(a[k], b[k], where, at + fmt::format("[{}]", k)));
+    for (size_t k = 0; k < a.size(); ++k) largest_difference(a[k], b[k], worst, where, at + fmt::format("[{}]", k));
   } else if (a.is_number() && b.is_number()) {
     const double x = a.get<double>(), y = b.get<double>();
     const double d = x == y ? 0.0 : std::abs(x - y) / std::max(std::abs(x), std::abs(y));
     if (d > worst) worst = d, where = at;
   }
+}
+double largest_difference(const nlohmann::json& a, const nlohmann::json& b, std::string& where) {
+  double worst = 0;
+  largest_difference(a, b, worst, where);
   return worst;
 }
 
@@ -89,9 +92,11 @@ TEST_CASE("mesh bodies: a mesh of squares of a rectangle gives the lattice recta
   register_builtin_plugins();
   test::TempDir tmp("mesh_body", "squares");
   // The lattice rectangle of rectangle_quads.geo (20 x 10 mm, 1 mm squares), a pre-crack from the
-  // left edge, a traction on the top edge (the mesh's curve "top"), a probe at the bottom.
+  // left edge, a traction on the top edge (the mesh's curve "top"), a probe at the bottom. The
+  // crack's tip lies off the lattice's lines: a bond through the tip itself is cut or not by the
+  // round-off of its ends' coordinates, which the mesh's centroids carry (1e-16 m).
   const std::string rest = common_tables(true, 4.0e-6) +
-                           "[[crack]]\nfrom = [0.0, 0.005]\nto = [0.006, 0.005]\n"
+                           "[[crack]]\nfrom = [0.0, 0.005]\nto = [0.0062, 0.005]\n"
                            "[[probe]]\nname = \"bottom\"\npoint = [0.010, 0.0]\nthreshold = 1.0e-4\n";
   const std::string load = "kind = \"traction\"\ntraction = [0.0, -2.0e6]\n";
   const RunResult grid = run_quiet(load_experiment_text("[experiment]\nname = \"grid\"\n[geometry]\nlength = 0.020\nwidth = 0.010\n"
@@ -120,11 +125,11 @@ TEST_CASE("mesh bodies: a plane wave on a triangle mesh arrives within 2% of the
   register_builtin_plugins();
   // An 80 x 40 mm plate, a step traction over the bottom edge; arrival = the mean v_y of the points
   // within 10 mm of the middle of a row at depth y first reaching half the plateau
-  // sigma / (rho c) (test/plane_pulse.hpp). The rows at 8 and 18 mm are reached by the side
+  // sigma / (rho c) (test/plane_pulse.hpp). The rows at 8.5 and 18.5 mm are reached by the side
   // edges' release only after 30 mm of travel and by the top's reflection after 62 mm, both later
   // than the run's end at 1.3 x 18 mm of travel. Reference: the lattice plate of dx = 1 mm, m = 3.
   const double sigma = 1.0e6, E = 8.0e9, rho = 1000.0, c = std::sqrt(9 * E / (8 * rho));  // plane stress, nu = 1/3
-  const double plateau = sigma / (rho * c), depth[2] = {0.008, 0.018};
+  const double plateau = sigma / (rho * c), depth[2] = {0.0085, 0.0185};
   const std::string load = fmt::format("kind = \"traction\"\ntraction = [0.0, {}]\n", sigma);
   const auto arrivals = [&](const ExperimentConfig& cfg) {
     System sys(cfg);
@@ -218,7 +223,10 @@ TEST_CASE("mesh bodies: bad input gives one line naming the experiment file, the
   CHECK(contains(load_error(with("points", nan)), "expected a positive finite area"));
   const std::string twice = write("twice.csv", "x,y,area\n0,0,1e-6\n0,0,1e-6\n");
   CHECK(contains(load_error(with("points", twice)), "expected distinct points"));
-  const std::string good = write("good.csv", "x,y,area,region\n0,0,1e-6,left\n0.001,0,1e-6,right\n0.002,0,1e-6,right\n");
+  std::string rows = "x,y,area,region\n";  // 10 x 10 points of 1 mm, regions left and right
+  for (int j = 0; j < 10; ++j)
+    for (int i = 0; i < 10; ++i) rows += fmt::format("{},{},1e-6,{}\n", 0.0005 + 0.001 * i, 0.0005 + 0.001 * j, i < 5 ? "left" : "right");
+  const std::string good = write("good.csv", rows);
   // A region the file does not have; a spacing given for points that carry their own.
   CHECK(contains(load_error(with("points", good, "[[load]]\nkind = \"fixed\"\nregion = \"middle\"\n")),
                  "no [[region]] or set of"));
