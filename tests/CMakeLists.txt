@@ -191,7 +191,11 @@ if(PDLAB_MPI AND MPIEXEC_EXECUTABLE AND NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
   # A body from a point file (jittered points of unequal areas, renumbered along a Hilbert curve)
   # over ranks: ranges of the curve balanced by bonds, a cracking plate, bit for bit the plain run.
   pdlab_mpi_identity(test_mpi_cloud mpi_cloud.toml mpi_cloud)
-  # The state-based model on it over 3 ranks: its ghosts' 1/m, X and Z across ragged range edges.
+  # A plate meshed by Gmsh on every rank (its physical curves loaded) over 1 to 4 ranks.
+  if(PDLAB_HAVE_GMSH)
+    pdlab_mpi_identity(test_mpi_mesh mpi_mesh.toml mpi_mesh)
+  endif()
+  # The state-based model on the point-file plate over 3 ranks: its ghosts' 1/m, X and Z across ragged range edges.
   pdlab_mpi_identity(test_mpi_cloud_state_based mpi_cloud.toml mpi_cloud_state_based --ranks 3 model.rhs=state_based
                      model.state_based.nu=0.25)
   # A shaped body over ranks (a hole, an added polygon, cut volumes, a region traction): strips
