@@ -28,6 +28,7 @@
 #include "pdlab/shapes.hpp"
 #include "pdlab/simulation.hpp"
 #include "pdlab/system.hpp"
+#include "k_field.hpp"
 #include "test_util.hpp"
 
 using namespace pdlab;
@@ -360,39 +361,9 @@ radius = 0.016
 )";
 }
 
-struct JValue {
-  double J = 0, kinetic = 0;
-  bool valid = false;
-};
-
-// The Williams / Irwin mode-I field (as tests/test_j_integral.cpp: Anderson, Fracture Mechanics,
-// table 2.2, plane stress) of K about the tip (16, 16) mm imposed on every point, v = 0, and
-// every probe of the file sampled once.
-std::map<std::string, JValue> k_field_sample(const ExperimentConfig& cfg, double K, double E, double nu) {
-  System S(cfg);
-  const double mu = E / (2 * (1 + nu)), kappa = (3 - nu) / (1 + nu);
-  for (size_t i = 0; i < S.n(); ++i) {
-    const double x = S.points().x[i] - 0.016, y = S.points().y[i] - 0.016;
-    const double r = std::hypot(x, y), th = std::atan2(y, x);
-    const double a = K / (2 * mu) * std::sqrt(r / (2 * std::numbers::pi)) * (kappa - std::cos(th));
-    S.u()[2 * i] = a * std::cos(0.5 * th), S.u()[2 * i + 1] = a * std::sin(0.5 * th);
-    S.v()[2 * i] = S.v()[2 * i + 1] = 0;
-  }
-  auto integ = Registry<Integrator>::instance().find(cfg.time.integrator)->make(cfg.time.params);
-  RunOptions opt;
-  RunContext ctx(cfg, opt, S, *integ);
-  std::map<std::string, JValue> out;
-  for (const ProbeSpec& p : cfg.probes) {
-    auto probe = Registry<Probe>::instance().find(p.kind)->make(p.params);
-    probe->start(ctx);
-    nlohmann::json j;
-    probe->summarize(ctx, j);
-    JValue v;
-    v.valid = j.at("valid").get<bool>();
-    if (v.valid) v.J = j.at("J").get<double>(), v.kinetic = j.at("kinetic_terms").get<double>();
-    out[p.name] = v;
-  }
-  return out;
+// Every probe of the file on the analytic field about the tip at (16, 16) mm (k_field.hpp).
+std::map<std::string, test::KFieldJ> k_field_sample(const ExperimentConfig& cfg, double K, double E, double nu) {
+  return test::sample_k_field(cfg, K, E, nu, {0.016, 0.016});
 }
 
 }  // namespace
@@ -423,7 +394,7 @@ TEST_CASE("j_integral on a cloud: the mode-I K-field on a jittered point file gi
   REQUIRE(c.at("r7").valid);
   REQUIRE(c.at("r12").valid);
   CHECK(c.at("inside").valid);
-  const auto stat = [](const JValue& v) { return v.J - v.kinetic; };
+  const auto stat = [](const test::KFieldJ& v) { return v.J - v.kinetic; };
   const auto rel = [](double a, double b) { return std::abs(a - b) / std::abs(b); };
   MESSAGE(fmt::format("static terms: cloud J(7 mm) = {:.4f}, J(12 mm) = {:.4f}; lattice {:.4f}, {:.4f}; K^2/E = {:.4f} J/m^2",
                       stat(c.at("r7")), stat(c.at("r12")), stat(l.at("r7")), stat(l.at("r12")), ref));

@@ -16,6 +16,7 @@
 #include "pdlab/integrator.hpp"
 #include "pdlab/observer.hpp"
 #include "pdlab/system.hpp"
+#include "k_field.hpp"
 
 using namespace pdlab;
 
@@ -59,40 +60,9 @@ radius = 0.015
 )";
 }
 
-struct Value {
-  double J = 0, area = 0, kinetic = 0;
-  bool valid = false;
-};
-
-// The Williams / Irwin mode-I field of stress intensity K in plane stress (Anderson, Fracture
-// Mechanics, table 2.2): u = K / (2 mu) sqrt(r / 2 pi) (cos, sin)(theta / 2) (kappa - cos theta),
-// kappa = (3 - nu) / (1 + nu), mu = E / (2 (1 + nu)), about the tip at (0.02, 0.02), the crack
-// faces at theta = +-pi. Sets u on every point, v = 0, and samples every probe of the file.
-std::map<std::string, Value> sample_k_field(const ExperimentConfig& cfg, double K, double E, double nu) {
-  System S(cfg);
-  const double mu = E / (2 * (1 + nu)), kappa = (3 - nu) / (1 + nu);
-  for (size_t i = 0; i < S.n(); ++i) {
-    const double x = S.points().x[i] - 0.020, y = S.points().y[i] - 0.020;
-    const double r = std::hypot(x, y), th = std::atan2(y, x);
-    const double a = K / (2 * mu) * std::sqrt(r / (2 * std::numbers::pi)) * (kappa - std::cos(th));
-    S.u()[2 * i] = a * std::cos(0.5 * th), S.u()[2 * i + 1] = a * std::sin(0.5 * th);
-    S.v()[2 * i] = S.v()[2 * i + 1] = 0;
-  }
-  auto integ = Registry<Integrator>::instance().find(cfg.time.integrator)->make(cfg.time.params);
-  RunOptions opt;
-  RunContext ctx(cfg, opt, S, *integ);
-  std::map<std::string, Value> out;
-  for (const ProbeSpec& p : cfg.probes) {
-    auto probe = Registry<Probe>::instance().find(p.kind)->make(p.params);
-    probe->start(ctx);
-    nlohmann::json j;
-    probe->summarize(ctx, j);
-    Value v;
-    v.valid = j.at("valid").get<bool>();
-    if (v.valid) v.J = j.at("J").get<double>(), v.area = j.at("area_term").get<double>(), v.kinetic = j.at("kinetic_terms").get<double>();
-    out[p.name] = v;
-  }
-  return out;
+// Every probe of the file on the analytic field about the tip at (20, 20) mm (k_field.hpp).
+std::map<std::string, test::KFieldJ> sample_k_field(const ExperimentConfig& cfg, double K, double E, double nu) {
+  return test::sample_k_field(cfg, K, E, nu, {0.020, 0.020});
 }
 
 double rel(double a, double b) { return std::abs(a - b) / std::abs(b); }

@@ -339,10 +339,12 @@ private:
     const System& S = *sys_;
     const Decomposition& d = *S.decomposition();
     const Counters& k = S.counters();
-    return {{"decomposition", "strips of grid rows (y)"}, {"halo_rows", d.halo_rows},
-            {"halo_bytes_per_exchange", comm::sum(static_cast<uint64_t>(d.halo_bytes()))},
+    nlohmann::json how = d.ranges() ? nlohmann::json{{"decomposition", "ranges of a Hilbert curve"}, {"halo_radius", d.radius}}
+                                    : nlohmann::json{{"decomposition", "strips of grid rows (y)"}, {"halo_rows", d.halo_rows}};
+    how.update({{"halo_bytes_per_exchange", comm::sum(static_cast<uint64_t>(d.halo_bytes()))},
             {"exchanges", k.rhs_evaluations}, {"halo_time_s_max", comm::max(k.halo_seconds)},
-            {"model_time_s_max", comm::max(k.model_seconds)}, {"wall_time_s_max", comm::max(run_s_)}};
+            {"model_time_s_max", comm::max(k.model_seconds)}, {"wall_time_s_max", comm::max(run_s_)}});
+    return how;
   }
 
   const ExperimentConfig& cfg_;
