@@ -61,7 +61,8 @@ std::vector<std::vector<std::array<double, 2>>> crack_paths(const System& S, con
       }
   }
   while (!heap.empty()) {
-    const auto [d, i] = heap.top();
+    const double d = heap.top().first;  // not a structured binding: clang 14 lets no lambda capture one
+    const size_t i = heap.top().second;
     heap.pop();
     if (d > dist[i]) continue;
     const auto relax = [&](size_t q, double w) {
