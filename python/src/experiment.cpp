@@ -51,6 +51,14 @@ private:
 };
 
 // pdlab check's numbers, as a dict. A dt above the stable estimate is refused as the run would.
+// A box as summary.json writes it: [[x0, y0], [x1, y1]] [m].
+pyb::list bounds_list(const Box& b) {
+  pyb::list lo, hi, out;
+  lo.append(b.x0), lo.append(b.y0), hi.append(b.x1), hi.append(b.y1);
+  out.append(lo), out.append(hi);
+  return out;
+}
+
 pyb::dict check(const ExperimentConfig& cfg, int threads) {
   const Threads th(threads);
   double stable = 0, dt = 0, est = 0;
@@ -89,7 +97,8 @@ pyb::dict check(const ExperimentConfig& cfg, int threads) {
     d["grid"] = pyb::dict(pyb::arg("lattice") = pyb::none(),
                           pyb::arg("spacing") = pyb::dict(pyb::arg("mean") = spacing.mean, pyb::arg("min") = spacing.min,
                                                           pyb::arg("max") = spacing.max),
-                          pyb::arg("area") = area);
+                          pyb::arg("area") = area, pyb::arg("bounds") = bounds_list(cfg.geometry.bounds),
+                          pyb::arg("file") = cfg.geometry.file);
   else if (full)
     d["grid"] = pyb::dict(pyb::arg("nx") = nx, pyb::arg("ny") = ny, pyb::arg("dx") = dx,
                           pyb::arg("covers") = pyb::make_tuple(nx * dx, ny * dx));
