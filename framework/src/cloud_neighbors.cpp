@@ -15,17 +15,26 @@ double cloud_partial_volume(double r, double d, double hi, double hj, bool enabl
   return partial_volume_factor(r, d, 0.5 * (hi + hj), enabled);
 }
 
+double cloud_search_radius(const std::vector<double>& h, double horizon, bool partial_volume) {
+  const double hmax = h.empty() ? 0.0 : *std::max_element(h.begin(), h.end());
+  // Every pair with a non-zero factor lies within d + (h_i + h_j) / 2 <= d + hmax.
+  return search_radius(horizon, partial_volume ? 2 * hmax : 0, partial_volume) * (1 + 1e-10);
+}
+
 Families cloud_families(const PointCloud& c, double horizon, bool partial_volume) {
-  const size_t n = c.size();
+  std::vector<double> h(c.size());
+  for (size_t i = 0; i < c.size(); ++i) h[i] = std::sqrt(c.area[i]);
+  return cloud_families(c.x, c.y, h, horizon, partial_volume);
+}
+
+Families cloud_families(const std::vector<double>& x, const std::vector<double>& y, const std::vector<double>& h,
+                        double horizon, bool partial_volume) {
+  const size_t n = x.size();
   Families f;
   f.offset.assign(n + 1, 0);
   if (n == 0) return f;
-  std::vector<double> h(n);
-  for (size_t i = 0; i < n; ++i) h[i] = std::sqrt(c.area[i]);
-  const double hmax = *std::max_element(h.begin(), h.end());
-  // Every pair with a non-zero factor lies within d + (h_i + h_j) / 2 <= d + hmax.
-  const double radius = search_radius(horizon, partial_volume ? 2 * hmax : 0, partial_volume) * (1 + 1e-10);
-  const detail::BucketGrid g(c.x, c.y, radius);
+  const double radius = cloud_search_radius(h, horizon, partial_volume);
+  const detail::BucketGrid g(x, y, radius);
   const double r2 = radius * radius;
   std::vector<uint32_t> row;
   for (size_t i = 0; i < n; ++i) {
@@ -34,7 +43,7 @@ Families cloud_families(const PointCloud& c, double horizon, bool partial_volume
     for (long ring = 0; ring <= 1; ++ring)
       g.ring(cx, cy, ring, [&](uint32_t j) {
         if (j == i) return;
-        const double ex = c.x[j] - c.x[i], ey = c.y[j] - c.y[i];
+        const double ex = x[j] - x[i], ey = y[j] - y[i];
         if (ex * ex + ey * ey > r2) return;
         if (cloud_partial_volume(std::hypot(ex, ey), horizon, h[i], h[j], partial_volume) > 0) row.push_back(j);
       });

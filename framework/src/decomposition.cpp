@@ -117,28 +117,17 @@ void near_outside(const Points& P, size_t b, size_t e, double radius, F&& f) {
 }
 }  // namespace
 
+// The points' sides: their own h, or dx on a lattice.
+static std::vector<double> sides(const Points& P) { return P.h.empty() ? std::vector<double>(P.n, P.dx) : P.h; }
+
 double cloud_search_radius(const Points& P, double horizon, bool partial_volume) {
-  double hmax = 0;
-  for (size_t k = 0; k < P.n; ++k) hmax = std::max(hmax, P.spacing(k));
-  return search_radius(horizon, partial_volume ? 2 * hmax : 0, partial_volume) * (1 + 1e-10);
+  return cloud_search_radius(sides(P), horizon, partial_volume);
 }
 
 std::vector<double> cloud_bonds_per_point(const Points& P, double horizon, bool partial_volume) {
+  const Families f = cloud_families(P.x, P.y, sides(P), horizon, partial_volume);  // the families System builds
   std::vector<double> bonds(P.n, 0.0);
-  if (P.n == 0) return bonds;
-  const double radius = cloud_search_radius(P, horizon, partial_volume);
-  const detail::BucketGrid g(P.x, P.y, radius);
-  const double r2 = radius * radius;
-  for (size_t i = 0; i < P.n; ++i) {
-    const long cx = g.cell_of[i] % g.ncx, cy = g.cell_of[i] / g.ncx;
-    for (long ring = 0; ring <= 1; ++ring)
-      g.ring(cx, cy, ring, [&](uint32_t j) {
-        const double ex = P.x[j] - P.x[i], ey = P.y[j] - P.y[i];
-        if (j != i && ex * ex + ey * ey <= r2 &&
-            cloud_partial_volume(std::hypot(ex, ey), horizon, P.spacing(i), P.spacing(j), partial_volume) > 0)
-          bonds[i] += 1;
-      });
-  }
+  for (size_t i = 0; i < P.n; ++i) bonds[i] = f.offset[i + 1] - f.offset[i];
   return bonds;
 }
 

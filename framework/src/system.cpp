@@ -176,12 +176,8 @@ void System::build_bonds() {
   const bool pv = cfg_.discretization.partial_volume;
   // A point set on no lattice: its pairs within d + (h_i + h_j) / 2, the partial volume over the
   // pair's mean side (cloud_neighbors.hpp); on a lattice h_i = h_j = dx and both rules agree.
-  PointCloud held;
-  if (!P.on_lattice) {
-    held.x = P.x, held.y = P.y, held.area.resize(P.n);
-    for (size_t k = 0; k < P.n; ++k) held.area[k] = P.h[k] * P.h[k];
-  }
-  Families fam = P.on_lattice ? cell_list_families(P.x, P.y, search_radius(horizon, P.dx, pv)) : cloud_families(held, horizon, pv);
+  Families fam = P.on_lattice ? cell_list_families(P.x, P.y, search_radius(horizon, P.dx, pv))
+                              : cloud_families(P.x, P.y, P.h, horizon, pv);
   BondFamily& B = disc_.bonds_;
   B.offset.assign(P.n + 1, 0);
   for (size_t i = 0; i < P.n; ++i) {

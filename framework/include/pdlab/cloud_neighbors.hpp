@@ -18,8 +18,15 @@ namespace pdlab {
 // lattice's factor. With the correction off: 1 up to d, 0 beyond.
 double cloud_partial_volume(double r, double d, double hi, double hj, bool enabled);
 
+// The radius that holds every pair with a non-zero factor, d + max h (with the correction) or d,
+// for points of sides h.
+double cloud_search_radius(const std::vector<double>& h, double horizon, bool partial_volume);
+
 // Every pair (i, j != i) with a non-zero factor: within d + (h_i + h_j) / 2 with the correction,
-// within d without. Rows sorted by j; j is in i's row exactly when i is in j's.
+// within d without. Rows sorted by j; j is in i's row exactly when i is in j's. Of points at
+// (x, y) with sides h, or of the cloud (h = sqrt(area)).
+Families cloud_families(const std::vector<double>& x, const std::vector<double>& y, const std::vector<double>& h,
+                        double horizon, bool partial_volume);
 Families cloud_families(const PointCloud& c, double horizon, bool partial_volume);
 
 // The bond family of the cloud: nbr, len, beta, wv = beta * area_j * thickness, twin, broken = 0,
