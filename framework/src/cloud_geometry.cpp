@@ -5,33 +5,14 @@
 
 namespace pdlab {
 
-PointIndex::PointIndex(const Points& P) : P_(&P) {
-  const size_t n = P.n;
-  if (n == 0) {
-    start_.assign(2, 0);
-    return;
-  }
-  for (size_t k = 0; k < n; ++k) hmax_ = std::max(hmax_, P.spacing(k));
-  x0_ = *std::min_element(P.x.begin(), P.x.end()), y0_ = *std::min_element(P.y.begin(), P.y.end());
-  const double x1 = *std::max_element(P.x.begin(), P.x.end()), y1 = *std::max_element(P.y.begin(), P.y.end());
-  // At least the largest near distance; at most about 4 cells per point, so that one far-flung
-  // point cannot ask for an enormous grid.
-  const double extent = std::max(x1 - x0_, y1 - y0_);
-  cs_ = std::max(kNearFactor * hmax_, extent / std::ceil(2 * std::sqrt(static_cast<double>(n)) + 1));
-  if (!(cs_ > 0) || !std::isfinite(cs_)) cs_ = 1;
-  ncx_ = std::max(1L, static_cast<long>((x1 - x0_) / cs_) + 1);
-  ncy_ = std::max(1L, static_cast<long>((y1 - y0_) / cs_) + 1);
-  start_.assign(static_cast<size_t>(ncx_ * ncy_) + 1, 0);
-  std::vector<size_t> of(n);
-  for (size_t k = 0; k < n; ++k) {
-    of[k] = static_cast<size_t>(cell(P.y[k], y0_, ncy_) * ncx_ + cell(P.x[k], x0_, ncx_));
-    ++start_[of[k] + 1];
-  }
-  for (size_t c = 1; c < start_.size(); ++c) start_[c] += start_[c - 1];
-  std::vector<uint32_t> fill(start_.begin(), start_.end() - 1);
-  order_.assign(n, 0);
-  for (size_t k = 0; k < n; ++k) order_[fill[of[k]]++] = static_cast<uint32_t>(k);
+double PointIndex::largest_spacing(const Points& P) {
+  double h = 0;
+  for (size_t k = 0; k < P.n; ++k) h = std::max(h, P.spacing(k));
+  return h;
 }
+
+// Cells of at least the largest near distance (at most about 4 per point: bucket_grid.hpp).
+PointIndex::PointIndex(const Points& P) : P_(&P), hmax_(largest_spacing(P)), grid_(P.x, P.y, kNearFactor * hmax_) {}
 
 bool PointIndex::covers(double x, double y) const {
   bool in = false;

@@ -7,7 +7,7 @@
 #include <cmath>
 #include <numeric>
 
-#include "bucket_grid.hpp"
+#include "pdlab/bucket_grid.hpp"
 
 namespace pdlab {
 

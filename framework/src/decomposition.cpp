@@ -8,7 +8,7 @@
 
 #include <fmt/core.h>
 
-#include "bucket_grid.hpp"
+#include "pdlab/bucket_grid.hpp"
 #include "pdlab/cloud_neighbors.hpp"
 #include "pdlab/comm.hpp"
 

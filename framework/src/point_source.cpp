@@ -21,7 +21,7 @@
 
 #include <fmt/core.h>
 
-#include "bucket_grid.hpp"
+#include "pdlab/bucket_grid.hpp"
 #include "gmsh_mesh.hpp"
 #include "pdlab/error.hpp"
 
@@ -158,19 +158,9 @@ SpacingSummary summarize(const PointCloud& c) {
   // Nearest neighbours: search rings of cells outward until no closer point can be left.
   const detail::BucketGrid g(c.x, c.y, s.mean_size);
   s.min_nearest = std::numeric_limits<double>::infinity();
-  const long rings = std::max(g.ncx, g.ncy);
   for (size_t i = 0; i < n; ++i) {
-    double best2 = std::numeric_limits<double>::infinity();
-    const long cx = g.cell_of[i] % g.ncx, cy = g.cell_of[i] / g.ncx;
-    for (long r = 0; r <= rings; ++r) {
-      g.ring(cx, cy, r, [&](uint32_t j) {
-        if (j == i) return;
-        const double ex = c.x[j] - c.x[i], ey = c.y[j] - c.y[i];
-        best2 = std::min(best2, ex * ex + ey * ey);
-      });
-      const double reach = static_cast<double>(r) * g.cs;  // no point beyond ring r is closer
-      if (best2 <= reach * reach) break;
-    }
+    double best2 = 0;
+    g.nearest(c.x, c.y, c.x[i], c.y[i], i, best2);
     const double best = std::sqrt(best2);
     s.min_nearest = std::min(s.min_nearest, best), s.max_nearest = std::max(s.max_nearest, best);
   }

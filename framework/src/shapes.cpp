@@ -8,7 +8,7 @@
 
 #include <fmt/core.h>
 
-#include "bucket_grid.hpp"
+#include "pdlab/bucket_grid.hpp"
 #include "pdlab/cloud_geometry.hpp"
 #include "pdlab/error.hpp"
 #include "pdlab/point_source.hpp"
@@ -208,21 +208,8 @@ public:
 
 private:
   size_t nearest(double x, double y) const {
-    const long cx = std::clamp(static_cast<long>(std::floor((x - grid_.x0) / grid_.cs)), 0L, grid_.ncx - 1);
-    const long cy = std::clamp(static_cast<long>(std::floor((y - grid_.y0) / grid_.cs)), 0L, grid_.ncy - 1);
-    double best2 = INFINITY;
-    size_t best = 0;
-    const double ox = std::max({grid_.x0 - x, x - (grid_.x0 + static_cast<double>(grid_.ncx) * grid_.cs), 0.0});
-    const double oy = std::max({grid_.y0 - y, y - (grid_.y0 + static_cast<double>(grid_.ncy) * grid_.cs), 0.0});
-    for (long r = 0; r <= std::max(grid_.ncx, grid_.ncy); ++r) {
-      grid_.ring(cx, cy, r, [&](uint32_t j) {
-        const double ex = c_.x[j] - x, ey = c_.y[j] - y, d2 = ex * ex + ey * ey;
-        if (d2 < best2 || (d2 == best2 && j < best)) best2 = d2, best = j;
-      });
-      const double reach = static_cast<double>(r) * grid_.cs - std::hypot(ox, oy);  // no point beyond ring r is closer
-      if (reach > 0 && best2 < reach * reach) break;
-    }
-    return best;
+    double d2 = 0;
+    return grid_.nearest(c_.x, c_.y, x, y, SIZE_MAX, d2);
   }
   std::shared_ptr<const PointCloud> cloud_;
   const PointCloud& c_;

@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "pdlab/bucket_grid.hpp"
 #include "pdlab/model.hpp"
 
 namespace pdlab {
@@ -24,8 +25,8 @@ inline constexpr double kNearFactor = 1.75;
 // point on a straight edge leaves and the 45 (grid) to 90 (irregular triangles) inside a body.
 inline constexpr double kBoundaryGap = 0.75 * 3.14159265358979323846;
 
-// A bucket grid over the points (counting sort into square cells of at least the largest near
-// distance), for searches within a radius.
+// A bucket grid over the points (bucket_grid.hpp, cells of at least the largest near distance),
+// for searches within a radius.
 class PointIndex {
 public:
   explicit PointIndex(const Points& P);
@@ -33,13 +34,14 @@ public:
   template <class F>
   void within(double x, double y, double r, F&& f) const {
     if (P_->n == 0 || !std::isfinite(x) || !std::isfinite(y) || !(r >= 0)) return;
-    const long c0 = cell(x - r, x0_, ncx_), c1 = cell(x + r, x0_, ncx_);
-    const long r0 = cell(y - r, y0_, ncy_), r1 = cell(y + r, y0_, ncy_);
+    const detail::BucketGrid& g = grid_;
+    const long c0 = g.cell(x - r, g.x0, g.ncx), c1 = g.cell(x + r, g.x0, g.ncx);
+    const long r0 = g.cell(y - r, g.y0, g.ncy), r1 = g.cell(y + r, g.y0, g.ncy);
     for (long b = r0; b <= r1; ++b)
       for (long a = c0; a <= c1; ++a) {
-        const size_t c = static_cast<size_t>(b * ncx_ + a);
-        for (uint32_t q = start_[c]; q < start_[c + 1]; ++q) {
-          const uint32_t k = order_[q];
+        const size_t c = static_cast<size_t>(b * g.ncx + a);
+        for (uint32_t q = g.start[c]; q < g.start[c + 1]; ++q) {
+          const uint32_t k = g.order[q];
           if (std::hypot(P_->x[k] - x, P_->y[k] - y) <= r) f(k);
         }
       }
@@ -50,14 +52,10 @@ public:
   double max_spacing() const { return hmax_; }
 
 private:
-  long cell(double v, double v0, long n) const {
-    const double c = std::floor((v - v0) / cs_);
-    return static_cast<long>(std::clamp(c, 0.0, static_cast<double>(n - 1)));
-  }
+  static double largest_spacing(const Points& P);
   const Points* P_;
-  double x0_ = 0, y0_ = 0, cs_ = 1, hmax_ = 0;
-  long ncx_ = 1, ncy_ = 1;
-  std::vector<uint32_t> start_, order_;
+  double hmax_ = 0;
+  detail::BucketGrid grid_;
 };
 
 // The near points of every point (kNearFactor), in CSR form, each row sorted: j is in i's row
