@@ -70,12 +70,17 @@ def field_maps(out, quiet):
                 ax.set_title(f"{title}, t = {t * 1e6:.1f} $\\mu$s")
                 cb = fig.colorbar(im, ax=ax, fraction=0.025, pad=0.02)
                 cb.set_label(unit + ("" if lim or field in STATIC else ", top 0.5% clipped"))
-                fig.tight_layout()
-                png = os.path.join(out, f"{field}_t{t * 1e6:06.1f}us.png")
-                fig.savefig(png, dpi=110)
-                plt.close(fig)
-                written.append(png)
+                written.append(_save(fig, out, f"{field}_t{t * 1e6:06.1f}us.png"))
     return written
+
+
+def _save(fig, out, name):
+    """Lays the figure out, writes it as OUT/name at 110 dpi, closes it; the file's path."""
+    fig.tight_layout()
+    png = os.path.join(out, name)
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
+    return png
 
 
 def _history(out):
@@ -112,11 +117,7 @@ def crack_history(out):
     a2.legend(fontsize=8)
     fig.suptitle("crack length (pre-crack + growth of each tip) and tip speed\n"
                  "(least-squares slope over output.speed_window)", fontsize=10)
-    fig.tight_layout()
-    png = os.path.join(out, "crack_history.png")
-    fig.savefig(png, dpi=110)
-    plt.close(fig)
-    return [png]
+    return [_save(fig, out, "crack_history.png")]
 
 
 def j_history(out):
@@ -154,11 +155,7 @@ def j_history(out):
         a2.set_ylabel("K [MPa$\\sqrt{m}$]")
         a2.set_xlabel("t [$\\mu$s]")
         fig.suptitle(f"J-integral probe '{name}' (radius {mine.get('radius', math.nan) * 1e3:.1f} mm)", fontsize=10)
-        fig.tight_layout()
-        png = os.path.join(out, f"j_integral_{name}.png")
-        fig.savefig(png, dpi=110)
-        plt.close(fig)
-        written.append(png)
+        written.append(_save(fig, out, f"j_integral_{name}.png"))
     return written
 
 
