@@ -185,11 +185,12 @@ namespace {
 
 // A named set of a mesh or point file as a region: the part of the plane nearer to one of its
 // points than to any other point of the body (the union of its points' Voronoi cells), so that a
-// point of the body lies in it exactly when it is one of the set's points.
+// point of the body lies in it exactly when it is one of the set's points. `grid` is a bucket grid
+// over the whole cloud, which every set of it may share.
 class PointSetShape : public Shape {
 public:
-  PointSetShape(std::shared_ptr<const PointCloud> cloud, const PointSet& s)
-      : cloud_(std::move(cloud)), c_(*cloud_), grid_(c_.x, c_.y, 0.0), in_(c_.size(), 0), area_(0) {
+  PointSetShape(std::shared_ptr<const PointCloud> cloud, std::shared_ptr<const detail::BucketGrid> grid, const PointSet& s)
+      : cloud_(std::move(cloud)), c_(*cloud_), grid_(std::move(grid)), in_(c_.size(), 0), area_(0) {
     const PointCloud& c = c_;
     bounds_ = {INFINITY, INFINITY, -INFINITY, -INFINITY};
     for (uint32_t k : s.points) {
@@ -198,26 +199,28 @@ public:
       bounds_ = {std::min(bounds_.x0, c.x[k] - h), std::min(bounds_.y0, c.y[k] - h), std::max(bounds_.x1, c.x[k] + h),
                  std::max(bounds_.y1, c.y[k] + h)};
     }
-    length_ = s.length;
   }
   bool contains(double x, double y) const override { return in_[nearest(x, y)] != 0; }
   Box bounds() const override { return bounds_; }
   double area() const override { return area_; }  // the set's points' areas [m^2]
   void boundary(double, std::vector<Segment>&) const override {}  // none drawn: the set's curve length stands for it
-  double length() const { return length_; }
 
 private:
   size_t nearest(double x, double y) const {
     double d2 = 0;
-    return grid_.nearest(c_.x, c_.y, x, y, SIZE_MAX, d2);
+    return grid_->nearest(c_.x, c_.y, x, y, SIZE_MAX, d2);
   }
   std::shared_ptr<const PointCloud> cloud_;
   const PointCloud& c_;
-  detail::BucketGrid grid_;
+  std::shared_ptr<const detail::BucketGrid> grid_;
   std::vector<uint8_t> in_;
-  double area_, length_ = 0;
+  double area_;
   Box bounds_;
 };
+
+std::shared_ptr<const detail::BucketGrid> grid_of(const PointCloud& c) {
+  return std::make_shared<const detail::BucketGrid>(c.x, c.y, 0.0);
+}
 
 }  // namespace
 
@@ -225,8 +228,9 @@ Regions::Regions(const ExperimentConfig& cfg) {
   for (const auto& r : cfg.regions) shapes_.emplace_back(r.name, make_shape(r.shape, cfg.file));
   if (const auto& c = cfg.geometry.cloud) {
     cloud_ = c;
+    const auto grid = grid_of(*c);  // one for all the sets
     for (const PointSet& s : c->sets) {
-      shapes_.emplace_back(s.name, std::make_unique<PointSetShape>(c, s));
+      shapes_.emplace_back(s.name, std::make_unique<PointSetShape>(c, grid, s));
       sets_.emplace_back(s.name, &s);
     }
   }
@@ -236,7 +240,7 @@ std::unique_ptr<Shape> region_shape(const ExperimentConfig& cfg, const std::stri
   for (const auto& r : cfg.regions)
     if (r.name == name) return make_shape(r.shape, cfg.file);
   if (const auto& c = cfg.geometry.cloud)
-    if (const PointSet* s = c->set(name)) return std::make_unique<PointSetShape>(c, *s);
+    if (const PointSet* s = c->set(name)) return std::make_unique<PointSetShape>(c, grid_of(*c), *s);
   throw std::out_of_range("no region named " + name);
 }
 
