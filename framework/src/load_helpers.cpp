@@ -151,12 +151,9 @@ std::vector<uint32_t> region_boundary(const Load::SetupContext& c, double& scale
   std::vector<uint32_t> idx = set ? set->points : boundary_points_in(c.points, region);
   if (idx.empty())
     no_points_selected(c, "region", fmt::format("no boundary point of the body lies in region \"{}\"", c.spec.region));
-  double vol = 0, length = 0;
-  for (uint32_t i : idx) vol += c.points.vol[i], length += c.points.spacing(i);
-  if (set)
-    length = set->length;
-  else if (c.points.on_lattice)
-    length = boundary_length_in(c.cfg, region, c.points.dx);
+  double vol = 0, spacings = 0;
+  for (uint32_t i : idx) vol += c.points.vol[i], spacings += c.points.spacing(i);
+  const double length = set ? set->length : c.points.on_lattice ? boundary_length_in(c.cfg, region, c.points.dx) : spacings;
   scale = length * c.points.thickness / vol;
   return idx;
 }
